@@ -189,8 +189,8 @@ class GravityField:
         self.order = int(order)
         self.j2 = float(j2)
         size = self.degree + 1
-        self.C = np.zeros((size, size)) if C is None else np.asarray(C, dtype=float)
-        self.S = np.zeros((size, size)) if S is None else np.asarray(S, dtype=float)
+        self.C = np.zeros((size, size)) if C is None else np.array(C, dtype=float)
+        self.S = np.zeros((size, size)) if S is None else np.array(S, dtype=float)
         self.C[0, 0] = 1.0
         self.flattening = float(flattening)
         self.source = source

@@ -1,0 +1,495 @@
+"""Problem files (``ocp/*.toml``) -> frozen, validated dataclasses in SI units.
+
+Every error names the key (``horizon.duration_s``, ``constraint[2].half_angle_deg``) and is an
+:class:`rvd.errors.InputError` (the CLI exits 2 on it). Unknown keys are errors: they are
+usually typos. Angles in files carry ``_deg``; everything here is converted to radians.
+
+The pinned schema (issue [2/8]) with the additions marked (+):
+
+.. code-block:: toml
+
+    name = "vbar_approach"            # required
+    description = "..."               # optional
+    [target]                          # circular: altitude_m; elliptic: semi_major_axis_m +
+    altitude_m = 400000.0             #   eccentricity
+    inclination_deg = 51.6            # also raan_deg, arg_perigee_deg, true_anomaly_deg
+    gravity = "point_mass"            # "point_mass" | "j2" (+ "egm96", with gravity_degree)
+    [dynamics]
+    model = "cw"                      # "cw" | "linear" | "nonlinear"
+    [horizon]
+    duration_s = 2700.0               # fixed final time; objective "time": max_duration_s
+    intervals = 100
+    method = "radau"                  # "trapezoidal" | "hermite-simpson" | "radau" |
+    degree = 3                        #   "multiple-shooting"; degree: radau only
+    control = "zoh"                   # (+) "zoh" | "linear"
+    integrator = "rk4"                # (+) multiple shooting: "rk4" | "rkg"; substeps (+)
+    [initial]  position_m, velocity_m_s (LVLH)
+    [final]    position_m, velocity_m_s (LVLH)
+    [thrust]   max_accel_m_s2, limit = "per-axis" | "norm"
+    [objective] kind = "fuel-l1" | "fuel-l2" | "energy" | "time" | (+) "weighted" with
+               (+) [objective.weights] fuel-l1 = .., fuel-l2 = .., energy = .., time = ..
+    [[constraint]] kind = "approach-cone" | "keep-out-sphere" | "keep-out-ellipsoid" |
+               "closing-speed" | "plume-impingement" (see CONSTRAINT_KEYS)
+    [[waypoint]] (+) time_s, position_m, optional velocity_m_s: hold points at given times
+    [verification] (+) position_tolerance_m, velocity_tolerance_m_s, model
+    [solver]   name = "ipopt" | "fatrop"; (+) max_iter, tol, initial_guess, print_level
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from rvd.errors import InputError
+
+MODELS = ("cw", "linear", "nonlinear")
+METHODS = ("trapezoidal", "hermite-simpson", "radau", "multiple-shooting")
+OBJECTIVES = ("fuel-l1", "fuel-l2", "energy", "time")
+GRAVITY = ("point_mass", "j2", "egm96")
+GUESSES = ("straight-line", "cw-natural", "zero")
+
+_WINDOW = {"from_time_s": ("time", 0.0), "to_time_s": ("time", math.inf)}
+
+#: Keys of each ``[[constraint]]`` kind (besides ``kind``): key -> (type, default); a default
+#: of ``None`` means required. Types: "vector" (3 numbers), "positive", "number", "time"
+#: (non-negative, may be inf). ``from_time_s``/``to_time_s`` bound when it is enforced.
+CONSTRAINT_KEYS: dict[str, dict[str, tuple[str, Any]]] = {
+    # allowed region: angle between (r - apex) and axis <= half angle
+    "approach-cone": {"apex_m": ("vector", None), "axis": ("vector", None),
+                      "half_angle_deg": ("positive", None), **_WINDOW},
+    "keep-out-sphere": {"center_m": ("vector", None), "radius_m": ("positive", None),
+                        **_WINDOW},
+    "keep-out-ellipsoid": {"center_m": ("vector", None), "semi_axes_m": ("vector", None),
+                           **_WINDOW},
+    # closing speed -d|r - point|/dt <= slope * |r - point| + offset
+    "closing-speed": {"slope_1_s": ("number", None), "offset_m_s": ("number", None),
+                      "point_m": ("vector", (0.0, 0.0, 0.0)), **_WINDOW},
+    # inside range_m of point_m: no thrust whose exhaust (-thrust) points within half_angle
+    # of the direction to that point
+    "plume-impingement": {"range_m": ("positive", None), "half_angle_deg": ("positive", None),
+                          "point_m": ("vector", (0.0, 0.0, 0.0)), **_WINDOW},
+}
+
+
+# --------------------------------------------------------------------------------------------
+# Dataclasses
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TargetOrbit:
+    semi_major_axis_m: float
+    eccentricity: float
+    inclination_rad: float
+    raan_rad: float
+    arg_perigee_rad: float
+    true_anomaly_rad: float
+    gravity: str
+    gravity_degree: int | None = None
+
+    @property
+    def circular(self) -> bool:
+        return self.eccentricity == 0.0
+
+
+@dataclass(frozen=True)
+class Horizon:
+    duration_s: float | None  # fixed final time, or None (free: objective "time")
+    max_duration_s: float | None
+    min_duration_s: float
+    intervals: int
+    method: str
+    degree: int
+    control: str
+    integrator: str
+    substeps: int
+
+    @property
+    def free(self) -> bool:
+        return self.duration_s is None
+
+
+@dataclass(frozen=True)
+class Constraint:
+    kind: str
+    index: int  # position in the file, for messages: constraint[index]
+    params: dict[str, Any]
+
+    @property
+    def label(self) -> str:
+        return f"{self.kind} (constraint[{self.index}])"
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    time_s: float
+    position_m: tuple[float, float, float]
+    velocity_m_s: tuple[float, float, float] | None
+    index: int
+
+
+@dataclass(frozen=True)
+class Problem:
+    name: str
+    description: str
+    source: str
+    target: TargetOrbit
+    model: str
+    horizon: Horizon
+    initial_position_m: tuple[float, float, float]
+    initial_velocity_m_s: tuple[float, float, float]
+    final_position_m: tuple[float, float, float]
+    final_velocity_m_s: tuple[float, float, float]
+    max_accel_m_s2: float
+    thrust_limit: str
+    objective_weights: dict[str, float]
+    constraints: tuple[Constraint, ...] = ()
+    waypoints: tuple[Waypoint, ...] = ()
+    solver: str = "ipopt"
+    solver_options: dict[str, Any] = field(default_factory=dict)
+    initial_guess: str = "straight-line"
+    verification_model: str = "nonlinear"
+    position_tolerance_m: float = 1.0
+    velocity_tolerance_m_s: float = 1e-2
+
+    @property
+    def objective_kind(self) -> str:
+        if len(self.objective_weights) == 1:
+            return next(iter(self.objective_weights))
+        return "weighted"
+
+
+# --------------------------------------------------------------------------------------------
+# Reading helpers: every check names its key
+# --------------------------------------------------------------------------------------------
+
+
+class _Table:
+    """A TOML table being read: pops keys so that leftovers can be reported as unknown."""
+
+    def __init__(self, data: Any, path: str):
+        if not isinstance(data, dict):
+            raise InputError(f"{path or 'file'} must be a table, got {type(data).__name__}")
+        self.data = dict(data)
+        self.path = path
+
+    def key(self, name: str) -> str:
+        return f"{self.path}.{name}" if self.path else name
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def raw(self, name: str, default: Any = ...) -> Any:
+        if name in self.data:
+            return self.data.pop(name)
+        if default is ...:
+            raise InputError(f"missing key {self.key(name)!r}")
+        return default
+
+    def string(self, name: str, default: Any = ..., choices=None) -> str:
+        value = self.raw(name, default)
+        if not isinstance(value, str):
+            raise InputError(f"{self.key(name)} must be a string, got {value!r}")
+        if choices is not None and value not in choices:
+            raise InputError(f"{self.key(name)} = {value!r} is not one of {list(choices)}")
+        return value
+
+    def number(self, name: str, default: Any = ..., *, positive=False, nonnegative=False,
+               allow_inf=False) -> float:
+        value = self.raw(name, default)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise InputError(f"{self.key(name)} must be a number, got {value!r}")
+        value = float(value)
+        if math.isnan(value) or (math.isinf(value) and not allow_inf):
+            raise InputError(f"{self.key(name)} must be finite, got {value!r}")
+        if positive and not value > 0:
+            raise InputError(f"{self.key(name)} must be positive, got {value!r}")
+        if nonnegative and value < 0:
+            raise InputError(f"{self.key(name)} must not be negative, got {value!r}")
+        return value
+
+    def integer(self, name: str, default: Any = ..., *, minimum: int = 1) -> int:
+        value = self.raw(name, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(f"{self.key(name)} must be an integer, got {value!r}")
+        if value < minimum:
+            raise InputError(f"{self.key(name)} must be >= {minimum}, got {value!r}")
+        return value
+
+    def vector(self, name: str, default: Any = ..., length: int = 3) -> tuple[float, ...]:
+        value = self.raw(name, default)
+        if not isinstance(value, list):
+            raise InputError(f"{self.key(name)} must be an array of {length} numbers, "
+                             f"got {value!r}")
+        if len(value) != length:
+            raise InputError(f"{self.key(name)} must have {length} elements, got {len(value)}")
+        out = []
+        for i, v in enumerate(value):
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise InputError(f"{self.key(name)}[{i}] must be a finite number, got {v!r}")
+            out.append(float(v))
+        return tuple(out)
+
+    def table(self, name: str, required: bool = True) -> _Table:
+        if name not in self.data:
+            if required:
+                raise InputError(f"missing table [{self.key(name)}]")
+            return _Table({}, self.key(name))
+        return _Table(self.data.pop(name), self.key(name))
+
+    def done(self) -> None:
+        if self.data:
+            unknown = ", ".join(repr(self.key(k)) for k in sorted(self.data))
+            raise InputError(f"unknown key(s) {unknown} (misspelt?)")
+
+
+# --------------------------------------------------------------------------------------------
+# The problem file
+# --------------------------------------------------------------------------------------------
+
+
+def _read_target(t: _Table) -> TargetOrbit:
+    from rvd.constants import R_EARTH
+
+    if t.has("altitude_m"):
+        for key in ("semi_major_axis_m", "eccentricity"):
+            if t.has(key):
+                raise InputError(f"{t.key(key)} conflicts with {t.key('altitude_m')} "
+                                 "(altitude_m means a circular orbit)")
+        a = R_EARTH + t.number("altitude_m", positive=True)
+        e = 0.0
+    elif t.has("semi_major_axis_m"):
+        a = t.number("semi_major_axis_m", positive=True)
+        e = t.number("eccentricity", 0.0, nonnegative=True)
+        if e >= 1.0:
+            raise InputError(f"{t.key('eccentricity')} must be < 1 (closed orbit), got {e}")
+        if a * (1 - e) <= R_EARTH:
+            raise InputError(f"target orbit perigee {a * (1 - e) - R_EARTH:.0f} m is below the "
+                             f"Earth's surface ({t.key('semi_major_axis_m')}, "
+                             f"{t.key('eccentricity')})")
+    else:
+        raise InputError(f"[{t.path}] needs altitude_m (circular) or semi_major_axis_m and "
+                         "eccentricity")
+    gravity = t.string("gravity", "point_mass", GRAVITY)
+    degree = t.integer("gravity_degree", None, minimum=2) if t.has("gravity_degree") else None
+    target = TargetOrbit(
+        semi_major_axis_m=a,
+        eccentricity=e,
+        inclination_rad=math.radians(t.number("inclination_deg", 0.0)),
+        raan_rad=math.radians(t.number("raan_deg", 0.0)),
+        arg_perigee_rad=math.radians(t.number("arg_perigee_deg", 0.0)),
+        true_anomaly_rad=math.radians(t.number("true_anomaly_deg", 0.0)),
+        gravity=gravity,
+        gravity_degree=degree,
+    )
+    t.done()
+    return target
+
+
+def _read_horizon(h: _Table, objective_has_time: bool) -> Horizon:
+    if objective_has_time:
+        if h.has("duration_s"):
+            raise InputError(f"{h.key('duration_s')} fixes the final time, but the objective "
+                             f"minimizes time: use {h.key('max_duration_s')}")
+        duration = None
+        max_duration = h.number("max_duration_s", positive=True)
+        min_duration = h.number("min_duration_s", 0.0, nonnegative=True)
+        if min_duration >= max_duration:
+            raise InputError(f"{h.key('min_duration_s')} must be below "
+                             f"{h.key('max_duration_s')}")
+    else:
+        duration = h.number("duration_s", positive=True)
+        if h.has("max_duration_s") or h.has("min_duration_s"):
+            raise InputError(f"{h.key('max_duration_s')} applies only to an objective with "
+                             "time; this problem has a fixed duration_s")
+        max_duration, min_duration = None, 0.0
+    method = h.string("method", "radau", METHODS)
+    if h.has("degree") and method != "radau":
+        raise InputError(f"{h.key('degree')} applies to method 'radau' only (method is "
+                         f"{method!r})")
+    degree = h.integer("degree", 3, minimum=1)
+    if degree > 9:
+        raise InputError(f"{h.key('degree')} must be <= 9, got {degree}")
+    horizon = Horizon(
+        duration_s=duration,
+        max_duration_s=max_duration,
+        min_duration_s=min_duration,
+        intervals=h.integer("intervals", 100, minimum=1),
+        method=method,
+        degree=degree,
+        control=h.string("control", "zoh", ("zoh", "linear")),
+        integrator=h.string("integrator", "rk4", ("rk4", "rkg")),
+        substeps=h.integer("substeps", 1, minimum=1),
+    )
+    h.done()
+    return horizon
+
+
+def _read_objective(o: _Table) -> dict[str, float]:
+    kind = o.string("kind", choices=(*OBJECTIVES, "weighted"))
+    if kind == "weighted":
+        w = o.table("weights")
+        weights = {}
+        for name in OBJECTIVES:
+            if w.has(name):
+                weights[name] = w.number(name, nonnegative=True)
+        w.done()
+        weights = {k: v for k, v in weights.items() if v > 0}
+        if not weights:
+            raise InputError(f"{o.key('weights')} needs at least one positive weight among "
+                             f"{list(OBJECTIVES)}")
+        if "fuel-l1" in weights and "fuel-l2" in weights:
+            raise InputError(f"{o.key('weights')}: fuel-l1 and fuel-l2 model different "
+                             "thruster layouts; use one")
+    else:
+        if o.has("weights"):
+            raise InputError(f"{o.key('weights')} applies to kind = 'weighted' only")
+        weights = {kind: 1.0}
+    o.done()
+    return weights
+
+
+def _read_constraint(c: _Table, index: int) -> Constraint:
+    kind = c.string("kind", choices=tuple(CONSTRAINT_KEYS))
+    params: dict[str, Any] = {}
+    for key, (kind_of_value, default) in CONSTRAINT_KEYS[kind].items():
+        default = ... if default is None else default
+        if kind_of_value == "vector":
+            params[key] = c.vector(key, list(default) if default is not ... else ...)
+        elif kind_of_value == "time":
+            params[key] = c.number(key, default, nonnegative=True, allow_inf=True)
+        elif kind_of_value == "positive":
+            params[key] = c.number(key, default, positive=True)
+        else:
+            params[key] = c.number(key, default)
+    c.done()
+    if kind == "approach-cone":
+        norm = math.sqrt(sum(a * a for a in params["axis"]))
+        if norm == 0:
+            raise InputError(f"{c.key('axis')} must not be the zero vector")
+        params["axis"] = tuple(a / norm for a in params["axis"])
+        if not params["half_angle_deg"] < 90.0:
+            raise InputError(f"{c.key('half_angle_deg')} must be below 90 deg, got "
+                             f"{params['half_angle_deg']}")
+        params["half_angle_rad"] = math.radians(params.pop("half_angle_deg"))
+    if kind == "plume-impingement":
+        if not params["half_angle_deg"] <= 90.0:
+            raise InputError(f"{c.key('half_angle_deg')} must be <= 90 deg")
+        params["half_angle_rad"] = math.radians(params.pop("half_angle_deg"))
+    if kind == "keep-out-ellipsoid" and min(params["semi_axes_m"]) <= 0:
+        raise InputError(f"{c.key('semi_axes_m')} must be positive")
+    if kind == "closing-speed" and params["slope_1_s"] < 0:
+        raise InputError(f"{c.key('slope_1_s')} must not be negative")
+    if params["from_time_s"] >= params["to_time_s"]:
+        raise InputError(f"{c.key('from_time_s')} must be before {c.key('to_time_s')}")
+    return Constraint(kind=kind, index=index, params=params)
+
+
+def parse_problem(data: dict, source: str = "<string>") -> Problem:
+    """Validate a parsed TOML document (dict) into a :class:`Problem`."""
+    top = _Table(data, "")
+    name = top.string("name")
+    if not name.strip():
+        raise InputError("name must not be empty")
+    description = top.string("description", "")
+    objective_weights = _read_objective(top.table("objective"))
+    target = _read_target(top.table("target"))
+    dyn = top.table("dynamics", required=False)
+    model = dyn.string("model", "cw", MODELS)
+    dyn.done()
+    if model == "cw" and not target.circular:
+        raise InputError("dynamics.model = 'cw' needs a circular target orbit (use 'linear' or "
+                         "'nonlinear' for an elliptic one)")
+    horizon = _read_horizon(top.table("horizon"), "time" in objective_weights)
+    initial = top.table("initial")
+    r0, v0 = initial.vector("position_m"), initial.vector("velocity_m_s")
+    initial.done()
+    final = top.table("final")
+    rf, vf = final.vector("position_m"), final.vector("velocity_m_s")
+    final.done()
+    thrust = top.table("thrust")
+    max_accel = thrust.number("max_accel_m_s2", positive=True)
+    limit = thrust.string("limit", "per-axis", ("per-axis", "norm"))
+    thrust.done()
+    if "fuel-l1" in objective_weights and limit != "per-axis":
+        raise InputError("objective fuel-l1 models per-axis thrusters: thrust.limit must be "
+                         "'per-axis'")
+    if "fuel-l2" in objective_weights and limit != "norm":
+        raise InputError("objective fuel-l2 models one gimballed thruster: thrust.limit must be "
+                         "'norm'")
+
+    raw_constraints = top.raw("constraint", [])
+    if not isinstance(raw_constraints, list):
+        raise InputError("constraint must be an array of tables ([[constraint]])")
+    constraints = tuple(_read_constraint(_Table(c, f"constraint[{i}]"), i)
+                        for i, c in enumerate(raw_constraints))
+    raw_waypoints = top.raw("waypoint", [])
+    if not isinstance(raw_waypoints, list):
+        raise InputError("waypoint must be an array of tables ([[waypoint]])")
+    waypoints = []
+    for i, w in enumerate(raw_waypoints):
+        wt = _Table(w, f"waypoint[{i}]")
+        time_s = wt.number("time_s", positive=True)
+        pos = wt.vector("position_m")
+        vel = wt.vector("velocity_m_s") if wt.has("velocity_m_s") else None
+        wt.done()
+        end = horizon.duration_s if horizon.duration_s is not None else horizon.max_duration_s
+        if time_s >= end:
+            raise InputError(f"waypoint[{i}].time_s = {time_s} is not inside the horizon "
+                             f"(0, {end})")
+        if horizon.free:
+            raise InputError(f"waypoint[{i}]: waypoints at given times need a fixed "
+                             "horizon.duration_s")
+        waypoints.append(Waypoint(time_s, pos, vel, i))
+
+    ver = top.table("verification", required=False)
+    verification_model = ver.string("model", "nonlinear", ("nonlinear",))
+    pos_tol = ver.number("position_tolerance_m", 1.0, positive=True)
+    vel_tol = ver.number("velocity_tolerance_m_s", 1e-2, positive=True)
+    ver.done()
+
+    sol = top.table("solver", required=False)
+    solver = sol.string("name", "ipopt", ("ipopt", "fatrop"))
+    options: dict[str, Any] = {}
+    if sol.has("max_iter"):
+        options["max_iter"] = sol.integer("max_iter", minimum=1)
+    if sol.has("tol"):
+        options["tol"] = sol.number("tol", positive=True)
+    if sol.has("print_level"):
+        options["print_level"] = sol.integer("print_level", minimum=0)
+    guess = sol.string("initial_guess", "straight-line", GUESSES)
+    sol.done()
+    top.done()
+
+    return Problem(
+        name=name, description=description, source=source, target=target, model=model,
+        horizon=horizon, initial_position_m=r0, initial_velocity_m_s=v0,
+        final_position_m=rf, final_velocity_m_s=vf, max_accel_m_s2=max_accel,
+        thrust_limit=limit, objective_weights=objective_weights, constraints=constraints,
+        waypoints=tuple(waypoints), solver=solver, solver_options=options,
+        initial_guess=guess, verification_model=verification_model,
+        position_tolerance_m=pos_tol, velocity_tolerance_m_s=vel_tol,
+    )
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Read and validate an approach-problem file; :class:`InputError` names what is wrong."""
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"problem file {str(path)!r} does not exist")
+    if not path.is_file():
+        raise InputError(f"problem file {str(path)!r} is not a file")
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: malformed TOML: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror}") from None
+    try:
+        return parse_problem(data, source=str(path))
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
