@@ -37,6 +37,7 @@ The pinned schema (issue [2/8]) with the additions marked (+):
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -186,7 +187,9 @@ class _Table:
         if name in self.data:
             return self.data.pop(name)
         if default is ...:
-            raise InputError(f"missing key {self.key(name)!r}")
+            close = difflib.get_close_matches(name, [str(k) for k in self.data], n=1)
+            hint = f" (found unknown key {self.key(close[0])!r}: misspelt?)" if close else ""
+            raise InputError(f"missing key {self.key(name)!r}{hint}")
         return default
 
     def string(self, name: str, default: Any = ..., choices=None) -> str:

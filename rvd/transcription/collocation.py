@@ -83,7 +83,7 @@ def trapezoidal_interval(grid: TranscriptionGrid, k: int) -> Interval:
     h = grid.h(k)
     x0, xe = grid.X[k], grid.end_state(k)
     u0, ue = grid.control(k, 0.0), grid.control(k, 1.0)
-    f0, fe = grid.xdot(x0, u0), grid.xdot(xe, ue)
+    f0, fe = grid.xdot(x0, u0, grid.time(k, 0.0)), grid.xdot(xe, ue, grid.time(k, 1.0))
     _defect(grid, xe - x0 - h / 2 * (f0 + fe), k, 1.0)
     quad = [
         QuadratureNode(k, grid.time(k, 0.0), h / 2, x0, u0),
@@ -120,7 +120,9 @@ def hermite_simpson_interval(grid: TranscriptionGrid, k: int) -> Interval:
     x0, xe = grid.X[k], grid.end_state(k)
     xm = grid.state_variable(f"x_mid[{k}]", k, k + 0.5)
     u0, um, ue = grid.control(k, 0.0), grid.control(k, 0.5), grid.control(k, 1.0)
-    f0, fm, fe = grid.xdot(x0, u0), grid.xdot(xm, um), grid.xdot(xe, ue)
+    f0 = grid.xdot(x0, u0, grid.time(k, 0.0))
+    fm = grid.xdot(xm, um, grid.time(k, 0.5))
+    fe = grid.xdot(xe, ue, grid.time(k, 1.0))
     _defect(grid, xm - hermite_midpoint(x0, xe, f0, fe, h), k, 0.5)
     _defect(grid, xe - x0 - h / 6 * (f0 + 4 * fm + fe), k, 1.0)
     interior = [PathPoint(k, grid.time(k, 0.5), xm, um)]
@@ -201,7 +203,7 @@ def radau_interval(grid: TranscriptionGrid, k: int, degree: int) -> Interval:
         slope = float(deriv[j - 1, 0]) * states[0]
         for r in range(1, d + 1):
             slope = slope + float(deriv[j - 1, r]) * states[r]
-        residual = slope - h * grid.xdot(states[j], controls[j])
+        residual = slope - h * grid.xdot(states[j], controls[j], grid.time(k, float(tau[j])))
         _defect(grid, residual, k, float(tau[j]))
     interior = [
         PathPoint(k, grid.time(k, float(tau[j])), states[j], controls[j]) for j in range(1, d)

@@ -140,6 +140,8 @@ class TranscriptionGrid:
             if n_p != 0:
                 raise InputError(f"dynamics {f.name()!r} takes {n_p} parameters; pass p")
             p = ca.DM.zeros(f.sparsity_in(2))
+        if callable(p) and not isinstance(T, numbers.Real):
+            raise InputError("time-varying parameters p(t) need a fixed final time T")
         self.p = p
 
         # numeric final time for guesses and bounds
@@ -293,8 +295,17 @@ class TranscriptionGrid:
             self._u_end[k] = self.control_variable(f"u_end[{k}]", k, k + 1.0)
         return self._u_end[k]
 
-    def xdot(self, x, u):
-        """The dynamics :math:`f(x, u, p)` (first output of ``f``)."""
+    def xdot(self, x, u, t=None):
+        """The dynamics :math:`f(x, u, p)` (first output of ``f``) at physical time ``t``.
+
+        With time-varying parameters (``p`` a callable of time, fixed ``T`` only) the
+        parameters are the numbers ``p(t)``: known functions of time such as the reference
+        orbit's LVLH rate and gravity gradient enter the NLP as constants.
+        """
+        if callable(self.p):
+            if t is None:
+                raise InputError("time-varying parameters need the time of each point")
+            return self.f.call([x, u, ca.DM(self.p(float(t)))])[0]
         return self.f.call([x, u, self.p])[0]
 
     # ------------------------------------------------------------------ continuity

@@ -40,7 +40,8 @@ def rk_stages(xdot, x, control, h, tableau: ButcherTableau):
     r"""One explicit RK step with a time-varying control; return ``(x_next, stages)``.
 
     Args:
-        xdot: ``(x, u) -> f(x, u, p)``.
+        xdot: ``(x, u, c) -> f(x, u, p)`` at fraction ``c`` of the step (the time of the
+            stage, for time-varying parameters).
         x: state at the start of the step.
         control: ``c -> u`` at fraction ``c`` of the step (``c`` of the tableau).
         h: step length [s].
@@ -59,7 +60,7 @@ def rk_stages(xdot, x, control, h, tableau: ButcherTableau):
                 increment = increment + a_ij * slope
             y = x + h * increment
         u = control(tableau.c[i])
-        slopes.append(xdot(y, u))
+        slopes.append(xdot(y, u, tableau.c[i]))
         stages.append((tableau.c[i], tableau.b[i], y, u))
     weighted = [(b_i, s) for b_i, s in zip(tableau.b, slopes, strict=True) if b_i != 0.0]
     increment = weighted[0][0] * weighted[0][1]
@@ -90,7 +91,10 @@ def multiple_shooting_interval(
         def control(c, step=step):
             return grid.control(k, (step + c) / n_s)
 
-        x, stages = rk_stages(grid.xdot, x, control, h_s, tableau)
+        def xdot(y, u, c, step=step):
+            return grid.xdot(y, u, grid.time(k, (step + c) / n_s))
+
+        x, stages = rk_stages(xdot, x, control, h_s, tableau)
         for c_i, b_i, y_i, u_i in stages:
             if b_i != 0.0:
                 quad.append(

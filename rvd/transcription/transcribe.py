@@ -79,7 +79,9 @@ def transcribe(
             shared by all stages, so not fatrop-structured).
         x_scale, u_scale: physical size of one solver unit of each state / control component
             (e.g. ``[range]*3 + [range*n]*3`` and ``range*n**2``).
-        p: value of f's parameter input (number, array or expression); ``None`` if empty.
+        p: value of f's parameter input (number, array or expression); ``None`` if empty;
+            or a callable ``p(t) -> array`` of physical time for known time-varying
+            parameters (fixed ``T`` only), evaluated at every point where f is.
         degree: Radau collocation degree :math:`d` (``method="radau"``).
         control: ``"zoh"`` (one value per interval) or ``"linear"`` (node values, linear in
             between; f is evaluated at the interpolated control).

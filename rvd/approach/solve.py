@@ -1,0 +1,418 @@
+"""Solve an approach problem, explain failures, verify the answer against the truth model.
+
+:func:`solve_problem` is the one entry point (the ``rvd solve`` command calls it): build the
+OCP, run the solver (IPOPT by default, fatrop with the stage structure, or HiGHS for problems
+that transcribe to an LP/QP), map the solver's status to ``"optimal" | "infeasible" |
+"failed"`` with a diagnosis (which constraint group, at what time, by how much), then
+re-integrate the returned controls with CVODES on the exact nonlinear model (2.9) and report
+the terminal miss and the constraint margins in physical units.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from rvd.approach import ocp as ocp_mod
+from rvd.config import Problem
+from rvd.errors import InputError
+from rvd.integrators import propagate
+
+SOLVERS = ("ipopt", "fatrop", "highs")
+
+_IPOPT_INFEASIBLE = {"Infeasible_Problem_Detected", "Restoration_Failed",
+                     "Converged_To_Local_Infeasibility", "Error_In_Step_Computation"}
+
+
+@dataclass
+class ApproachResult:
+    """Everything ``rvd solve`` reports; :meth:`to_json` gives the pinned JSON keys."""
+
+    problem: Problem
+    status: str
+    message: str
+    solver: str
+    return_status: str
+    t_s: np.ndarray
+    position_m: np.ndarray
+    velocity_m_s: np.ndarray
+    accel_m_s2: np.ndarray
+    control_interpolation: str
+    delta_v_m_s: float
+    objective: float
+    iterations: int
+    solve_time_s: float
+    build_time_s: float
+    max_constraint_violation: float
+    burn_time_s: float
+    peak_accel_m_s2: float
+    margins: dict[str, dict[str, Any]] = field(default_factory=dict)
+    verification: dict[str, Any] = field(default_factory=dict)
+    worst_violations: list[dict[str, Any]] = field(default_factory=list)
+    w: np.ndarray | None = None
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1] - self.t_s[0])
+
+    def to_json(self) -> dict[str, Any]:
+        p = self.problem
+        return {
+            "name": p.name,
+            "status": self.status,
+            "message": self.message,
+            "delta_v_m_s": self.delta_v_m_s,
+            "objective": self.objective,
+            "objective_kind": p.objective_kind,
+            "objective_weights": dict(p.objective_weights),
+            "t_s": self.t_s.tolist(),
+            "position_m": self.position_m.tolist(),
+            "velocity_m_s": self.velocity_m_s.tolist(),
+            "accel_m_s2": self.accel_m_s2.tolist(),
+            "control_interpolation": self.control_interpolation,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time_s,
+            "build_time_s": self.build_time_s,
+            "max_constraint_violation": self.max_constraint_violation,
+            "verification": dict(self.verification),
+            "burn_time_s": self.burn_time_s,
+            "peak_accel_m_s2": self.peak_accel_m_s2,
+            "duration_s": self.duration_s,
+            "constraint_margins": dict(self.margins),
+            "solver": self.solver,
+            "solver_return_status": self.return_status,
+            "model": p.model,
+            "method": p.horizon.method,
+            "intervals": p.horizon.intervals,
+            "worst_violations": list(self.worst_violations),
+        }
+
+
+# --------------------------------------------------------------------------------------------
+# Post-processing: delta-v from the controls, margins, verification
+# --------------------------------------------------------------------------------------------
+
+
+def _abs_integral_linear(a0: np.ndarray, a1: np.ndarray, h: float) -> np.ndarray:
+    """Exact integral of |a0 + (a1 - a0) s/h| over [0, h], componentwise."""
+    same = a0 * a1 >= 0
+    denom = np.where(same, 1.0, np.abs(a0) + np.abs(a1))
+    return np.where(same, 0.5 * h * (np.abs(a0) + np.abs(a1)),
+                    0.5 * h * (a0**2 + a1**2) / denom)
+
+
+def delta_v(accel: np.ndarray, h: np.ndarray, limit: str, interpolation: str) -> float:
+    """Delta-v of the controls [m/s]: per-axis limit, sum over axes of the integral of
+    :math:`|a_i|`; norm limit, the integral of :math:`\\|a\\|` (exact for ZOH and, per axis,
+    for linear interpolation; 16-point Gauss-Legendre per interval for a linear norm)."""
+    if interpolation == "zoh":
+        if limit == "per-axis":
+            return float(np.sum(h[:, None] * np.abs(accel)))
+        return float(np.sum(h * np.linalg.norm(accel, axis=1)))
+    a0, a1 = accel[:-1], accel[1:]
+    if limit == "per-axis":
+        return float(np.sum(_abs_integral_linear(a0, a1, h[:, None])))
+    nodes, weights = np.polynomial.legendre.leggauss(16)
+    s = 0.5 * (nodes + 1.0)
+    total = 0.0
+    for k in range(len(h)):
+        vals = a0[k][None, :] + s[:, None] * (a1[k] - a0[k])[None, :]
+        total += 0.5 * h[k] * float(weights @ np.linalg.norm(vals, axis=1))
+    return total
+
+
+def _truth_with_linear_control(truth: ca.Function) -> ca.Function:
+    """Truth dynamics with a control linear in time over an interval: x = (x_truth, s),
+    u = (a_start, a_end), p = (h,), a(s) = a_start + (a_end - a_start) s / h."""
+    nx = truth.size1_in(0)
+    x = ca.SX.sym("x", nx + 1)
+    u = ca.SX.sym("u", 6)
+    p = ca.SX.sym("h", 1)
+    a = u[0:3] + (u[3:6] - u[0:3]) * x[nx] / p[0]
+    xdot = truth(x[0:nx], a, ca.DM.zeros(0, 1))
+    return ca.Function("rvd_truth_linear_control", [x, u, p], [ca.vertcat(xdot, 1.0)])
+
+
+def verify(model: ocp_mod.ApproachModel, t: np.ndarray, accel: np.ndarray,
+           interpolation: str) -> dict[str, Any]:
+    """Re-integrate the controls with CVODES on the exact nonlinear model (2.9)."""
+    prob = model.problem
+    x0 = model.truth_x0()
+    if interpolation == "zoh":
+        xs = propagate(model.truth, x0, t, u=accel, rtol=1e-10, atol=1e-9)
+        x_end = xs[-1]
+    else:
+        f_lin = _truth_with_linear_control(model.truth)
+        x_end = np.r_[x0, 0.0]
+        for k in range(len(t) - 1):
+            h = t[k + 1] - t[k]
+            x_start = np.r_[x_end[:-1], 0.0]
+            x_end = propagate(f_lin, x_start, [0.0, h], u=np.r_[accel[k], accel[k + 1]],
+                              p=[h], rtol=1e-10, atol=1e-9)[-1]
+    miss_r = float(np.linalg.norm(x_end[0:3] - np.asarray(prob.final_position_m)))
+    miss_v = float(np.linalg.norm(x_end[3:6] - np.asarray(prob.final_velocity_m_s)))
+    return {
+        "model": f"nonlinear (2.9), {model.field.name} gravity, CVODES rtol 1e-10",
+        "terminal_position_miss_m": miss_r,
+        "terminal_velocity_miss_m_s": miss_v,
+        "position_tolerance_m": prob.position_tolerance_m,
+        "velocity_tolerance_m_s": prob.velocity_tolerance_m_s,
+        "within_tolerance": bool(miss_r <= prob.position_tolerance_m
+                                 and miss_v <= prob.velocity_tolerance_m_s),
+    }
+
+
+def constraint_margins(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> dict[str, dict[str, Any]]:
+    """Smallest margin of each constraint over its points, in physical units (< 0: violated).
+
+    Margins are evaluated with the exact (unsmoothed) norms."""
+    prob, traj, b = ocp.problem, ocp.traj, ocp.builder
+    T = ocp.duration_guess
+    out: dict[str, dict[str, Any]] = {}
+    for c in prob.constraints:
+        exprs, times = [], []
+        for pt in traj.points:
+            t_num = pt.time if isinstance(pt.time, float | int) else None
+            if t_num is not None and not ocp_mod._in_window(c.params, float(t_num), T):
+                continue
+            if c.kind == "plume-impingement":
+                d = pt.x[0:3] - ca.DM(c.params["point_m"])
+                inside = ca.norm_2(d) <= c.params["range_m"]
+                m = ocp_mod.constraint_margin(c, pt.x, ocp.ctrl.accel(pt.u), 0.0, 0.0)
+                exprs.append(ca.if_else(inside, m, math.inf))
+            else:
+                exprs.append(ocp_mod.constraint_margin(c, pt.x, ocp.ctrl.accel(pt.u), 0.0, 0.0))
+            times.append(pt.time)
+        if not exprs:
+            continue
+        values = np.atleast_1d(np.asarray(b.value(ca.vertcat(*exprs), w), float)).ravel()
+        t_vals = np.atleast_1d(np.asarray(b.value(ca.vertcat(*times), w), float)).ravel()
+        k = int(np.argmin(values))
+        unit = {"closing-speed": "m/s", "plume-impingement": "m/s^2"}.get(c.kind, "m")
+        out[c.label] = {"min_margin": float(values[k]), "unit": unit,
+                        "at_time_s": float(t_vals[k]), "satisfied": bool(values[k] >= -1e-6)}
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Solving
+# --------------------------------------------------------------------------------------------
+
+
+def _solver_options(problem: Problem, name: str, ocp: ocp_mod.ApproachOCP,
+                    warm_multipliers: bool) -> dict[str, Any]:
+    user = dict(problem.solver_options)
+    if name == "ipopt":
+        ipopt = {"print_level": user.get("print_level", 0), "sb": "yes",
+                 "max_iter": user.get("max_iter", 3000), "tol": user.get("tol", 1e-8),
+                 # the default 1e-8 relaxation lets bounded slacks undercut the true fuel
+                 "bound_relax_factor": 0.0,
+                 "mu_strategy": "monotone"}
+        if warm_multipliers:
+            ipopt.update({"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
+                          "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6})
+        return {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+    if name == "fatrop":
+        fatrop = {"print_level": user.get("print_level", 0), "max_iter": user.get("max_iter", 3000),
+                  "tol": user.get("tol", 1e-8)}
+        return {"fatrop": fatrop, "print_time": False, "error_on_fail": False,
+                "structure_detection": "auto", "equality": ocp.builder.equality(),
+                "expand": True}
+    return {"print_time": False, "error_on_fail": False,
+            "highs": {"output_flag": bool(user.get("print_level", 0))}}
+
+
+def _status(name: str, stats: dict, violation: float, tol_violation: float) -> tuple[str, str]:
+    ret = str(stats.get("return_status", stats.get("unified_return_status", "")))
+    if stats.get("success", False) and violation <= tol_violation:
+        return "optimal", ret
+    if name == "highs":
+        infeasible = "infeasible" in ret.lower()
+        return ("infeasible" if infeasible else "failed"), ret
+    if ret in _IPOPT_INFEASIBLE or (violation > tol_violation and "Iterations" not in ret):
+        return "infeasible", ret
+    return "failed", ret
+
+
+def _describe_failure(status: str, name: str, ret: str, worst: list[dict], stats: dict,
+                      problem: Problem) -> str:
+    if status == "failed" and "Iterations" in ret:
+        head = (f"{name} reached its iteration limit ({stats.get('iter_count', '?')} "
+                "iterations) without converging")
+    elif status == "failed" and "Restoration" in ret:
+        head = f"{name}'s restoration phase failed"
+    elif status == "infeasible":
+        head = f"the problem is infeasible ({name}: {ret})"
+    else:
+        head = f"{name} failed ({ret})"
+    if not worst:
+        return head
+    lines = [head + "; worst violated constraints, by group:"]
+    for v in worst[:6]:
+        lines.append(f"  {v['group']}: violated by {v['violation']:.4g} (physical units) at "
+                     f"t = {v['time_s']:.1f} s")
+    if any(v["group"] == "dynamics" for v in worst[:3]):
+        lines.append(f"  (the dynamics cannot join the initial and final states: is "
+                     f"thrust.max_accel_m_s2 = {problem.max_accel_m_s2:g} m/s^2 too small for "
+                     "the duration, or a corridor too tight?)")
+    return "\n".join(lines)
+
+
+def _worst_by_group(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> list[dict]:
+    worst = ocp.builder.worst_by_group(w)
+    items = sorted(worst.values(), key=lambda v: -v.violation)
+    out = []
+    for v in items:
+        if v.violation <= 0:
+            continue
+        t = v.time
+        try:
+            t_val = float(ocp.builder.value(t, w)) if not isinstance(t, float | int) else float(t)
+        except Exception:  # noqa: BLE001 - a missing time is only cosmetic here
+            t_val = math.nan
+        out.append({"group": v.group, "stage": int(v.stage), "time_s": t_val,
+                    "violation": float(v.violation)})
+    return out
+
+
+def _is_qp(builder) -> bool:
+    nlp = builder.nlp()
+    x = nlp["x"]
+    return bool(ca.is_linear(nlp["g"], x) and ca.is_quadratic(nlp["f"], x))
+
+
+def _run(ocp: ocp_mod.ApproachOCP, name: str, x0: np.ndarray | None, lam=None):
+    b = ocp.builder
+    t_build = time.perf_counter()
+    opts = _solver_options(ocp.problem, name, ocp, lam is not None)
+    if name == "highs":
+        if not _is_qp(b):
+            raise InputError("solver.name = 'highs' needs a problem that transcribes to an LP "
+                             "or QP (linear dynamics 'cw', fuel-l1 or energy objective, no "
+                             "corridor constraints); use 'ipopt'")
+        solver = ca.qpsol("rvd_qp", "highs", b.nlp(), opts)
+    elif name == "fatrop":
+        solver = b.nlpsol("fatrop", opts)
+    else:
+        solver = b.nlpsol("ipopt", opts)
+    build = time.perf_counter() - t_build
+    args = b.bounds()._asdict()
+    if x0 is not None:
+        args["x0"] = x0
+    if lam is not None:
+        args["lam_x0"], args["lam_g0"] = lam
+    t0 = time.perf_counter()
+    res = solver(**args)
+    solve = time.perf_counter() - t0
+    stats = solver.stats()
+    w = np.asarray(res["x"]).ravel()
+    lam_out = (np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel())
+    return w, float(res["f"]), stats, build, solve, lam_out
+
+
+def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None = None,
+                  solver: str | None = None, guess: str | None = None,
+                  verify_solution: bool = True) -> ApproachResult:
+    """Build, solve and verify ``problem``; never raises on an infeasible or failed solve
+    (the result's ``status`` says so), raises :class:`InputError` on bad input."""
+    name = solver or problem.solver
+    if name not in SOLVERS:
+        raise InputError(f"solver {name!r} is not one of {list(SOLVERS)}")
+    t_start = time.perf_counter()
+    warm = None
+    if isinstance(warm_start, ApproachResult):
+        warm = {"t_s": warm_start.t_s, "position_m": warm_start.position_m,
+                "velocity_m_s": warm_start.velocity_m_s}
+    elif isinstance(warm_start, dict):
+        warm = warm_start
+    ocp = ocp_mod.build_ocp(problem, warm=warm, guess=guess)
+    build_time = time.perf_counter() - t_start
+
+    x0 = None
+    if isinstance(warm_start, ApproachResult) and warm_start.w is not None and \
+            warm_start.w.size == ocp.builder.n_w:
+        x0 = warm_start.w
+    w, f, stats, solver_build, solve_time, lam = _run(ocp, name, x0)
+    build_time += solver_build
+    iterations = int(stats.get("iter_count", 0))
+
+    # Plume impingement is range-gated: add its rows where the trajectory is inside the
+    # range, re-solve from the last point, until the set of points inside stops growing.
+    plume_rounds = 0
+    inside: set[tuple[int, int]] = set()
+    while any(c.kind == "plume-impingement" for c in problem.constraints):
+        new = _plume_points(ocp, w) - inside
+        if not new or plume_rounds >= 8:
+            break
+        inside |= new
+        t_b = time.perf_counter()
+        ocp_mod.add_plume_constraints(ocp, new)
+        build_time += time.perf_counter() - t_b
+        w, f, stats, solver_build, dt, lam = _run(ocp, name, w)
+        build_time += solver_build
+        solve_time += dt
+        iterations += int(stats.get("iter_count", 0))
+        plume_rounds += 1
+
+    violations = ocp.builder.violations(w)
+    max_violation = max((v.violation for v in violations), default=0.0)
+    tol_violation = 1e-6 * max(1.0, ocp.range_scale) if name != "highs" else 1e-5 * ocp.range_scale
+    status, ret = _status(name, stats, max_violation, tol_violation)
+    worst = _worst_by_group(ocp, w) if status != "optimal" else []
+    message = ("solved" if status == "optimal"
+               else _describe_failure(status, name, ret, worst, stats, problem))
+    if plume_rounds and status == "optimal":
+        message += f" (plume-impingement rows added over {plume_rounds} re-solve(s))"
+
+    traj, b, ctrl = ocp.traj, ocp.builder, ocp.ctrl
+    t = np.atleast_1d(np.asarray(b.value(ca.vertcat(*traj.t), w), float)).ravel()
+    X = np.asarray(b.value(ca.horzcat(*traj.X), w), float).reshape(ocp.model.nx, -1)
+    A = np.asarray(b.value(ca.horzcat(*[ctrl.accel(u) for u in traj.U]), w),
+                   float).reshape(3, -1).T
+    h = np.diff(t)
+    dv = delta_v(A, h, problem.thrust_limit, traj.control)
+    thresh = 1e-3 * ctrl.max_accel
+    a_inf = np.max(np.abs(A), axis=1)
+    burning = a_inf > thresh if traj.control == "zoh" else np.maximum(a_inf[:-1], a_inf[1:]) > \
+        thresh
+    burn_time = float(np.sum(h[burning]))
+    peak = float(np.max(np.linalg.norm(A, axis=1)) if problem.thrust_limit == "norm"
+                 else np.max(a_inf))
+    objective = float(b.value(sum(problem.objective_weights[k] * term[0]
+                                  for k, term in ocp_mod.objective_terms(ocp).items()), w))
+
+    result = ApproachResult(
+        problem=problem, status=status, message=message, solver=name, return_status=ret,
+        t_s=t, position_m=X[0:3].T.copy(), velocity_m_s=X[3:6].T.copy(), accel_m_s2=A,
+        control_interpolation=traj.control, delta_v_m_s=dv, objective=objective,
+        iterations=iterations, solve_time_s=solve_time, build_time_s=build_time,
+        max_constraint_violation=float(max_violation), burn_time_s=burn_time,
+        peak_accel_m_s2=peak, worst_violations=worst, w=w,
+    )
+    result.margins = constraint_margins(ocp, w)
+    if verify_solution and status == "optimal":
+        result.verification = verify(ocp.model, t, A, traj.control)
+    return result
+
+
+def _plume_points(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> set[tuple[int, int]]:
+    out = set()
+    positions = [pt.x[0:3] for pt in ocp.traj.points]
+    values = np.asarray(ocp.builder.value(ca.horzcat(*positions), w), float).reshape(3, -1)
+    for c in ocp.problem.constraints:
+        if c.kind != "plume-impingement":
+            continue
+        dist = np.linalg.norm(values - np.asarray(c.params["point_m"])[:, None], axis=0)
+        # a margin of 5 % of the range catches points about to enter
+        for i in np.nonzero(dist <= 1.05 * c.params["range_m"])[0]:
+            t = ocp.traj.points[i].time
+            if isinstance(t, float | int) and not ocp_mod._in_window(c.params, float(t),
+                                                                     ocp.duration_guess):
+                continue
+            out.add((c.index, int(i)))
+    return out
