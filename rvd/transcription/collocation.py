@@ -22,6 +22,7 @@ accuracy, exactness on polynomials, and the flipped-sign Hermite midpoint).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -155,7 +156,12 @@ def radau_coefficients(degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     """
     if isinstance(degree, bool) or int(degree) != degree or degree < 1:
         raise InputError(f"radau degree must be a positive integer, got {degree!r}")
-    d = int(degree)
+    tau, deriv, weights = _radau_coefficients(int(degree))
+    return tau.copy(), deriv.copy(), weights.copy()
+
+
+@functools.lru_cache(maxsize=16)
+def _radau_coefficients(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     tau = np.array([0.0, *ca.collocation_points(d, "radau")])
     deriv = np.zeros((d, d + 1))
     for r in range(d + 1):
