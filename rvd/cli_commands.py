@@ -54,7 +54,7 @@ def _solve_arguments(p: argparse.ArgumentParser) -> None:
                    help="override [solver] name")
     p.add_argument("--intervals", type=int, metavar="N", help="override [horizon] intervals")
     p.add_argument("--method", choices=("trapezoidal", "hermite-simpson", "radau",
-                                        "multiple-shooting"),
+                                        "multiple-shooting", "exact-zoh"),
                    help="override [horizon] method")
     p.add_argument("--warm-start", metavar="PREVIOUS.json",
                    help="initial guess from a previous solution's JSON")
@@ -64,7 +64,6 @@ def _solve_arguments(p: argparse.ArgumentParser) -> None:
          "3 if it cannot be solved.", _solve_arguments)
 def run_solve(args: argparse.Namespace) -> int:
     import dataclasses
-    import sys
     from pathlib import Path
 
     from rvd.approach import solve_problem
@@ -98,7 +97,6 @@ def run_solve(args: argparse.Namespace) -> int:
             raise InputError(f"--warm-start {args.warm_start}: {exc}") from None
     result = solve_problem(problem, solver=args.solver, warm_start=warm)
     if result.status != "optimal":
-        print(summary_table(result), file=sys.stderr)
         raise SolveError(f"{result.status}: {result.message}")
     if args.json:
         write_json(result, args.json)

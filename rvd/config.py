@@ -32,7 +32,8 @@ The pinned schema (issue [2/8]) with the additions marked (+):
                "closing-speed" | "plume-impingement" (see CONSTRAINT_KEYS)
     [[waypoint]] (+) time_s, position_m, optional velocity_m_s: hold points at given times
     [verification] (+) position_tolerance_m, velocity_tolerance_m_s, model
-    [solver]   name = "ipopt" | "fatrop"; (+) max_iter, tol, initial_guess, print_level
+    [solver]   name = "ipopt" | "fatrop" | (+) "highs" (LP/QP); (+) max_iter, tol,
+               initial_guess, print_level
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ from typing import Any
 from rvd.errors import InputError
 
 MODELS = ("cw", "linear", "nonlinear")
-METHODS = ("trapezoidal", "hermite-simpson", "radau", "multiple-shooting")
+METHODS = ("trapezoidal", "hermite-simpson", "radau", "multiple-shooting", "exact-zoh")
 OBJECTIVES = ("fuel-l1", "fuel-l2", "energy", "time")
 GRAVITY = ("point_mass", "j2", "egm96")
 GUESSES = ("straight-line", "cw-natural", "zero")
@@ -455,7 +456,7 @@ def parse_problem(data: dict, source: str = "<string>") -> Problem:
     ver.done()
 
     sol = top.table("solver", required=False)
-    solver = sol.string("name", "ipopt", ("ipopt", "fatrop"))
+    solver = sol.string("name", "ipopt", ("ipopt", "fatrop", "highs"))
     options: dict[str, Any] = {}
     if sol.has("max_iter"):
         options["max_iter"] = sol.integer("max_iter", minimum=1)

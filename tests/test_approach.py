@@ -24,7 +24,10 @@ def replace(problem, **horizon):
 
 @pytest.fixture(scope="module")
 def vbar():
-    return load_problem(ROOT / "ocp" / "vbar_approach.toml")
+    """The shipped V-bar problem transcribed by collocation and solved by IPOPT (the
+    shipped file uses the exact-ZOH LP with HiGHS; test_exact_zoh_* covers that path)."""
+    p = load_problem(ROOT / "ocp" / "vbar_approach.toml")
+    return dataclasses.replace(replace(p, method="radau", degree=3), solver="ipopt")
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
@@ -191,3 +194,29 @@ def test_minimum_time_is_the_feasibility_boundary(vbar):
     above = solve_problem(replace(fixed, duration_s=1.03 * T_min, intervals=60),
                           verify_solution=False)
     assert below.status == "infeasible" and above.status == "optimal"
+
+
+def test_exact_zoh_condensed_lp_equals_stagewise_and_ipopt(vbar):
+    exact = replace(vbar, method="exact-zoh")
+    r_lp = solve_problem(exact, solver="highs", verify_solution=False)  # condensed LP
+    r_ip = solve_problem(exact, solver="ipopt", verify_solution=False)
+    r_fa = solve_problem(exact, solver="fatrop", verify_solution=False)  # stagewise
+    r_radau = solve_problem(vbar, verify_solution=False)
+    assert r_lp.status == r_ip.status == r_fa.status == "optimal"
+    # exact LP vs interior point (tol 1e-8) on the same formulation: 1e-6
+    assert r_ip.delta_v_m_s == pytest.approx(r_lp.delta_v_m_s, rel=1e-6)
+    assert r_fa.delta_v_m_s == pytest.approx(r_lp.delta_v_m_s, rel=1e-6)
+    # Radau d=3 integrates each ZOH interval to O((n h)^5): the same optimum to 1e-6
+    assert r_radau.delta_v_m_s == pytest.approx(r_lp.delta_v_m_s, rel=1e-6)
+    assert np.allclose(r_lp.position_m, r_radau.position_m, atol=1e-3)
+
+
+def test_exact_zoh_rejects_what_it_cannot_discretize_exactly(vbar):
+    from rvd.errors import InputError
+
+    nonlinear = dataclasses.replace(replace(vbar, method="exact-zoh"), model="nonlinear")
+    with pytest.raises(InputError, match="exact-zoh"):
+        solve_problem(nonlinear, verify_solution=False)
+    linear_controls = replace(vbar, method="exact-zoh", control="linear")
+    with pytest.raises(InputError, match="exact-zoh"):
+        solve_problem(linear_controls, verify_solution=False)

@@ -98,7 +98,9 @@ def test_unreachable_final_state_exit_3_with_diagnosis(tmp_path, capsys):
     out_json = tmp_path / "out.json"
     code, out, err = run(["solve", path, "--json", out_json], capsys)
     assert code == 3
-    assert "infeasible" in err and "dynamics" in err and "t = " in err
+    assert "infeasible" in err and "t = " in err
+    assert "final-state" in err or "dynamics" in err  # which constraint group
+    assert "max_accel_m_s2" in err  # and the likely cause
     assert "Traceback" not in err
     assert not out_json.exists()
 

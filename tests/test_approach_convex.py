@@ -16,7 +16,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.fixture(scope="module")
 def vbar():
-    return load_problem(ROOT / "ocp" / "vbar_approach.toml")
+    """The shipped V-bar problem, with IPOPT (the file's HiGHS needs an LP; each test sets
+    the transcription it checks)."""
+    return dataclasses.replace(load_problem(ROOT / "ocp" / "vbar_approach.toml"),
+                               solver="ipopt")
 
 
 def convex_twin(problem, N, limit, objective):
@@ -72,7 +75,8 @@ def test_fuel_l2_equals_exact_zoh_socp(vbar, N):
     p = dataclasses.replace(vbar, objective_weights={"fuel-l2": 1.0}, thrust_limit="norm")
     socp = solve_cvxpy(convex_twin(p, N, "norm", "fuel-l2"))
     assert socp.status == "optimal"
-    r = solve_problem(with_horizon(p, intervals=N), verify_solution=False)
+    r = solve_problem(with_horizon(p, intervals=N, method="radau", degree=3),
+                      verify_solution=False)
     assert r.status == "optimal", r.message
     # 1e-5: Radau d=3 per-interval error O((n h)^5); Clarabel at 1e-10
     assert r.delta_v_m_s == pytest.approx(socp.delta_v_m_s, rel=1e-5)

@@ -385,7 +385,7 @@ def check_boundary_states(problem: Problem, eps: float) -> None:
 
 
 def build_ocp(problem: Problem, *, warm=None, guess: str | None = None,
-              sym=ca.SX) -> ApproachOCP:
+              sym=ca.SX, solver: str | None = None) -> ApproachOCP:
     """Transcribe ``problem`` into an NLP (builder + trajectory), ready to solve."""
     model = build_model(problem)
     ctrl = control_model(problem)
@@ -415,6 +415,10 @@ def build_ocp(problem: Problem, *, warm=None, guess: str | None = None,
     else:
         T = float(hz.duration_s)
 
+    # Exact ZOH without state path constraints: eliminate the states (condensed LP/QP, the
+    # smallest and fastest form); fatrop needs the stagewise structure.
+    condensed = (hz.method == "exact-zoh" and not problem.constraints
+                 and solver != "fatrop")
     builder = NLPBuilder(sym)
     traj = transcribe(
         builder, f_w, method=hz.method, N=N, T=T, x_scale=x_scale, u_scale=u_scale,
@@ -422,6 +426,7 @@ def build_ocp(problem: Problem, *, warm=None, guess: str | None = None,
         control=hz.control, integrator=hz.integrator,
         n_substeps=hz.substeps, x_guess=x_guess, u_guess=u_guess, u_lb=ctrl.w_lb,
         u_ub=ctrl.w_ub, x_initial=model.x0, x_final=x_final,
+        layout="condensed" if condensed else "stagewise",
     )
     ocp = ApproachOCP(problem=problem, model=model, ctrl=ctrl, builder=builder, traj=traj,
                       range_scale=range_scale, velocity_scale=velocity_scale, eps=eps)

@@ -256,7 +256,7 @@ def _describe_failure(status: str, name: str, ret: str, worst: list[dict], stats
     for v in worst[:6]:
         lines.append(f"  {v['group']}: violated by {v['violation']:.4g} (physical units) at "
                      f"t = {v['time_s']:.1f} s")
-    if any(v["group"] == "dynamics" for v in worst[:3]):
+    if any(v["group"] in ("dynamics", "final-state") for v in worst[:3]):
         lines.append(f"  (the dynamics cannot join the initial and final states: is "
                      f"thrust.max_accel_m_s2 = {problem.max_accel_m_s2:g} m/s^2 too small for "
                      "the duration, or a corridor too tight?)")
@@ -308,8 +308,16 @@ def _run(ocp: ocp_mod.ApproachOCP, name: str, x0: np.ndarray | None, lam=None):
         args["lam_x0"], args["lam_g0"] = lam
     t0 = time.perf_counter()
     res = solver(**args)
-    solve = time.perf_counter() - t0
     stats = solver.stats()
+    if name == "highs" and not stats.get("success", False) and \
+            "infeasible" not in str(stats.get("return_status", "")).lower():
+        # HiGHS 1.13's simplex sometimes stops with status "Not Set" on these LPs; its
+        # interior-point method solves them: retry once (the time counts)
+        opts["highs"] = {**opts["highs"], "solver": "ipm"}
+        solver = ca.qpsol("rvd_qp", "highs", b.nlp(), opts)
+        res = solver(**args)
+        stats = solver.stats()
+    solve = time.perf_counter() - t0
     w = np.asarray(res["x"]).ravel()
     lam_out = (np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel())
     return w, float(res["f"]), stats, build, solve, lam_out
@@ -330,7 +338,7 @@ def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None 
                 "velocity_m_s": warm_start.velocity_m_s}
     elif isinstance(warm_start, dict):
         warm = warm_start
-    ocp = ocp_mod.build_ocp(problem, warm=warm, guess=guess)
+    ocp = ocp_mod.build_ocp(problem, warm=warm, guess=guess, solver=name)
     build_time = time.perf_counter() - t_start
 
     x0 = None
@@ -339,7 +347,7 @@ def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None 
         x0 = warm_start.w
     w, f, stats, solver_build, solve_time, lam = _run(ocp, name, x0)
     build_time += solver_build
-    iterations = int(stats.get("iter_count", 0))
+    iterations = _iterations(stats)
 
     # Plume impingement is range-gated: add its rows where the trajectory is inside the
     # range, re-solve from the last point, until the set of points inside stops growing.
@@ -356,7 +364,7 @@ def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None 
         w, f, stats, solver_build, dt, lam = _run(ocp, name, w)
         build_time += solver_build
         solve_time += dt
-        iterations += int(stats.get("iter_count", 0))
+        iterations += _iterations(stats)
         plume_rounds += 1
 
     violations = ocp.builder.violations(w)
@@ -398,6 +406,13 @@ def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None 
     if verify_solution and status == "optimal":
         result.verification = verify(ocp.model, t, A, traj.control)
     return result
+
+
+def _iterations(stats: dict) -> int:
+    """Solver iterations: IPOPT/fatrop ``iter_count``; HiGHS simplex + IPM iterations."""
+    if stats.get("iter_count", -1) >= 0:
+        return int(stats["iter_count"])
+    return int(stats.get("simplex_iteration_count", 0)) + int(stats.get("ipm_iteration_count", 0))
 
 
 def _plume_points(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> set[tuple[int, int]]:

@@ -39,7 +39,7 @@ from rvd.transcription.trajectory import FreeTime
 __all__ = ["CONTROLS", "LAYOUTS", "TranscriptionGrid"]
 
 CONTROLS = ("zoh", "linear")
-LAYOUTS = ("stagewise", "compact")
+LAYOUTS = ("stagewise", "compact", "condensed")
 
 _SIGNATURE = "f(x, u, p) -> xdot with dense column x, u, p (u or p may have size 0)"
 
@@ -165,7 +165,23 @@ class TranscriptionGrid:
             raise InputError("T is an expression: pass T_guess to evaluate guess/bound callables")
 
         # ---- node states x_0..x_N (stage k), node controls (linear), free time copies
-        self.X = [self.state_variable(f"x[{k}]", k, float(k)) for k in range(self.N + 1)]
+        self._x_final_rows = None
+        if layout == "condensed":
+            # states are expressions of x_0 and the controls (filled in by close_interval)
+            x_init = np.asarray(x_initial if x_initial is not None else np.nan, float).ravel()
+            if x_init.size != self.nx or not np.all(np.isfinite(x_init)):
+                raise InputError("layout 'condensed' needs a fully specified x_initial")
+            if any(v is not None for v in (x_lb, x_ub)):
+                raise InputError("layout 'condensed' has no state variables to bound: use path "
+                                 "constraints on the trajectory points")
+            if control != "zoh" or not isinstance(T, numbers.Real):
+                raise InputError("method 'exact-zoh' (layout 'condensed') needs zoh controls "
+                                 "and a fixed T")
+            self.X = [ca.DM(x_init)] + [None] * self.N
+            self._x_final_rows = None if x_final is None else np.asarray(x_final, float).ravel()
+            x_initial = x_final = None  # handled here, not by variable bounds
+        else:
+            self.X = [self.state_variable(f"x[{k}]", k, float(k)) for k in range(self.N + 1)]
         self.U_node = None
         if control == "linear" and self.nu:
             self.U_node = [self.control_variable(f"u[{k}]", k, float(k)) for k in range(N + 1)]
@@ -318,6 +334,15 @@ class TranscriptionGrid:
         """
         b = self.builder
         t_next = self.time(k, 1.0)
+        if self.layout == "condensed":
+            self.X[k + 1] = x_end
+            if k == self.N - 1 and self._x_final_rows is not None:
+                keep = np.nonzero(~np.isnan(self._x_final_rows))[0]
+                if keep.size:
+                    rows = ca.vertcat(*[x_end[int(i)] - self._x_final_rows[i] for i in keep])
+                    b.constraint(rows, group="final-state", stage=k, time=t_next,
+                                 scale=self.x_scale[keep])
+            return
         if x_end is not None:
             b.continuity(self._name(f"x[{k + 1}]"), x_end, stage=k, time=t_next)
         if self.layout == "stagewise" and self.U_node is not None:

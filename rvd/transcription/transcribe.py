@@ -29,6 +29,7 @@ from rvd.transcription.collocation import (
     radau_interval,
     trapezoidal_interval,
 )
+from rvd.transcription.exact import exact_zoh_interval
 from rvd.transcription.grid import TranscriptionGrid
 from rvd.transcription.nlp import NLPBuilder
 from rvd.transcription.shooting import multiple_shooting_interval
@@ -36,7 +37,7 @@ from rvd.transcription.trajectory import FreeTime, PathPoint, Trajectory
 
 __all__ = ["METHODS", "FreeTime", "transcribe"]
 
-METHODS = ("trapezoidal", "hermite-simpson", "radau", "multiple-shooting")
+METHODS = ("trapezoidal", "hermite-simpson", "radau", "multiple-shooting", "exact-zoh")
 
 
 def transcribe(
@@ -87,8 +88,11 @@ def transcribe(
             between; f is evaluated at the interpolated control).
         integrator: ``"rk4"`` or ``"rkg"`` (``method="multiple-shooting"``).
         n_substeps: RK steps per interval (``method="multiple-shooting"``).
-        layout: ``"stagewise"`` (every row stage-local; what fatrop needs) or ``"compact"``
-            (collocation uses :math:`x_{k+1}` directly; fewer variables, IPOPT only).
+        layout: ``"stagewise"`` (every row stage-local; what fatrop needs), ``"compact"``
+            (collocation uses :math:`x_{k+1}` directly; fewer variables, IPOPT only) or
+            ``"condensed"`` (``"exact-zoh"`` only: the states are eliminated, expressions of
+            :math:`x_0` and the controls; the final state becomes rows of group
+            ``"final-state"``: the smallest problem when no path constraint needs the states).
         t0: initial time [s].
         T_guess: numeric horizon used to evaluate guess/bound callables when ``T`` is an
             expression.
@@ -105,6 +109,8 @@ def transcribe(
     """
     if method not in METHODS:
         raise InputError(f"method must be one of {METHODS}, got {method!r}")
+    if layout == "condensed" and method != "exact-zoh":
+        raise InputError("layout 'condensed' applies to method 'exact-zoh' only")
     grid = TranscriptionGrid(
         builder,
         f,
@@ -140,6 +146,8 @@ def transcribe(
             interval = hermite_simpson_interval(grid, k)
         elif method == "radau":
             interval = radau_interval(grid, k, degree)
+        elif method == "exact-zoh":
+            interval = exact_zoh_interval(grid, k)
         else:
             interval = multiple_shooting_interval(grid, k, integrator, n_substeps)
         grid.close_interval(k, interval.x_end)
