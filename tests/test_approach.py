@@ -220,3 +220,30 @@ def test_exact_zoh_rejects_what_it_cannot_discretize_exactly(vbar):
     linear_controls = replace(vbar, method="exact-zoh", control="linear")
     with pytest.raises(InputError, match="exact-zoh"):
         solve_problem(linear_controls, verify_solution=False)
+
+
+def test_iteration_limit_is_reported_as_failed(vbar):
+    p = dataclasses.replace(vbar, solver_options={"max_iter": 2})
+    r = solve_problem(p, verify_solution=False)
+    assert r.status == "failed"
+    assert "iteration limit" in r.message and r.iterations == 2
+
+
+def test_weighted_fuel_and_time_lies_between_the_pure_optima(vbar):
+    def free(weights):
+        hz = dataclasses.replace(vbar.horizon, duration_s=None, max_duration_s=2700.0,
+                                 intervals=60)
+        return solve_problem(dataclasses.replace(vbar, objective_weights=weights, horizon=hz),
+                             verify_solution=False)
+
+    t_min = free({"time": 1.0})
+    mixed = free({"fuel-l1": 1.0, "time": 2e-4})
+    fuel_only = solve_problem(replace(vbar, intervals=60), verify_solution=False)
+    assert t_min.status == mixed.status == fuel_only.status == "optimal"
+    # trading fuel for time: faster than the fixed 2700 s, slower than the minimum time,
+    # and more fuel than the fuel optimum at 2700 s
+    assert t_min.duration_s < mixed.duration_s < 2700.0
+    assert mixed.delta_v_m_s > fuel_only.delta_v_m_s
+    # the reported objective is the weighted sum of the physical terms
+    assert mixed.objective == pytest.approx(mixed.delta_v_m_s + 2e-4 * mixed.duration_s,
+                                            rel=1e-5)

@@ -186,3 +186,22 @@ def test_greenwich_rotation():
     # the Earth turned east by theta: a fixed inertial point appears at longitude -theta
     assert np.arctan2(r_ecef[1], r_ecef[0]) == pytest.approx(-theta)
     assert r_ecef[2] == pytest.approx(0.3)
+
+
+def test_lvlh_rates_on_an_elliptic_kepler_orbit():
+    # Keplerian ellipse: omega_y = -h/r^2 and its rate 2 h rdot / r^3 (h constant), both
+    # from the two-body relations, not from rvd's jtimes.
+    from rvd.orbit import state_from_elements
+
+    mu = 3.986004418e14
+    x = state_from_elements(7.2e6, 0.1, 0.6, 0.2, 0.4, 1.0, mu)
+    r, v = x[:3], x[3:]
+    rn = np.linalg.norm(r)
+    a = -mu * r / rn**3
+    jerk = -mu / rn**3 * (v - 3 * r * (r @ v) / (r @ r))
+    _, omega, omega_dot = (npa(q).ravel() for q in frames.lvlh_rates(r, v, a, jerk))
+    h = np.linalg.norm(np.cross(r, v))
+    r_dot = r @ v / rn
+    assert omega == pytest.approx([0.0, -h / rn**2, 0.0], abs=1e-15)
+    assert omega_dot == pytest.approx([0.0, 2 * h * r_dot / rn**3, 0.0], rel=1e-10, abs=1e-18)
+    assert abs(omega_dot[1]) > 1e-8  # the ellipse really makes the rate vary

@@ -27,7 +27,7 @@ applied specific force :math:`a` [m/s^2, LVLH] is a linear map of it:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -213,7 +213,6 @@ class ApproachOCP:
     traj: Trajectory
     range_scale: float
     velocity_scale: float
-    constraint_groups: list[str] = field(default_factory=list)
     eps: float = 0.0
 
     @property
@@ -265,9 +264,9 @@ def guess_function(model: ApproachModel, kind: str, T: float, n_points: int, war
     elif kind == "cw-natural":
         from scipy.linalg import expm
 
-        A = np.asarray(ca.Function("A", [x := ca.SX.sym("x", 6)],
-                                   [ca.jacobian(rm.cw_xdot(x, ca.DM.zeros(3),
-                                                           model.mean_motion), x)])(0))
+        from rvd.approach.convex import cw_matrices
+
+        A = cw_matrices(model.mean_motion)[0]
 
         def relative(t):
             return expm(A * t) @ x_rel0
@@ -452,8 +451,6 @@ def _add_thrust_limits(ocp: ApproachOCP) -> None:
         elif ctrl.limit == "norm":
             b.constraint(a2 - ca.dot(a, a), lb=0.0, ub=math.inf, group="thrust-norm",
                          stage=stage, time=ocp.traj.t[k], scale=a2)
-    if ctrl.limit == "norm" or ctrl.kind == "l2":
-        ocp.constraint_groups.append("thrust-norm")
 
 
 def _add_waypoints(ocp: ApproachOCP) -> None:
@@ -475,10 +472,9 @@ def _add_waypoints(ocp: ApproachOCP) -> None:
         if wp.velocity_m_s is not None:
             ocp.builder.constraint(x[3:6] - ca.DM(wp.velocity_m_s), group=group, stage=k,
                                    time=wp.time_s, scale=ocp.velocity_scale)
-        ocp.constraint_groups.append(group)
 
 
-def _add_path_constraints(ocp: ApproachOCP, plume_points: dict | None = None) -> None:
+def _add_path_constraints(ocp: ApproachOCP) -> None:
     prob, traj, b = ocp.problem, ocp.traj, ocp.builder
     T = ocp.duration_guess
     scl = (ocp.range_scale, ocp.velocity_scale, ocp.ctrl.max_accel)
@@ -495,7 +491,6 @@ def _add_path_constraints(ocp: ApproachOCP, plume_points: dict | None = None) ->
             margin = constraint_margin(c, pt.x, ocp.ctrl.accel(pt.u), ocp.eps, eps_a)
             b.constraint(margin, lb=0.0, ub=math.inf, group=c.label, stage=pt.stage,
                          time=pt.time, scale=constraint_scale(scl, c.kind))
-        ocp.constraint_groups.append(c.label)
 
 
 def add_plume_constraints(ocp: ApproachOCP, inside: set[tuple[int, int]]) -> int:
@@ -514,8 +509,6 @@ def add_plume_constraints(ocp: ApproachOCP, inside: set[tuple[int, int]]) -> int
             b.constraint(margin, lb=0.0, ub=math.inf, group=c.label, stage=pt.stage,
                          time=pt.time, scale=ocp.ctrl.max_accel)
             added += 1
-        if c.label not in ocp.constraint_groups:
-            ocp.constraint_groups.append(c.label)
     return added
 
 
