@@ -250,6 +250,9 @@ def _describe_failure(status: str, name: str, ret: str, worst: list[dict], stats
         head = f"the problem is infeasible ({name}: {ret})"
     else:
         head = f"{name} failed ({ret})"
+    if name == "fatrop" and "fuel-l2" in problem.objective_weights:
+        head += (" (fatrop stalls on the degenerate L2 thrust cone sigma^2 >= a.a on coast "
+                 "arcs; solver.name = 'ipopt' solves it)")
     if not worst:
         return head
     lines = [head + "; worst violated constraints, by group:"]
