@@ -84,8 +84,9 @@ def write_json(result: ApproachResult, path) -> None:
     _atomic_write(Path(path), write)
 
 
-def _draw_constraints(ax, problem, i: int, j: int) -> None:
-    """Constraint outlines in the (axis i, axis j) plane through the origin."""
+def draw_constraints(ax, problem, i: int, j: int) -> None:
+    """Draw the constraint outlines of ``problem`` on ``ax`` in the plane of LVLH axes
+    ``i``, ``j`` (0 = x, 1 = y, 2 = z) through the origin: keep-out zones, cones, plume range."""
     from matplotlib.patches import Ellipse
 
     for c in problem.constraints:
@@ -138,7 +139,7 @@ def plot_result(result: ApproachResult, path) -> None:
         ax.plot(wp.position_m[0], wp.position_m[2], "D", color="tab:purple", ms=6)
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
-    _draw_constraints(ax, p, 0, 2)
+    draw_constraints(ax, p, 0, 2)
     ax.invert_yaxis()  # z toward the Earth centre: R-bar drawn downward
     ax.set_xlabel("x, V-bar [m]")
     ax.set_ylabel("z, R-bar (toward Earth) [m]")
@@ -151,7 +152,7 @@ def plot_result(result: ApproachResult, path) -> None:
     ax.plot(0, 0, "*", color="tab:red", ms=12)
     ax.set_aspect("equal", adjustable="datalim")
     ax.autoscale_view()
-    _draw_constraints(ax, p, 0, 1)
+    draw_constraints(ax, p, 0, 1)
     ax.set_xlabel("x, V-bar [m]")
     ax.set_ylabel("y, -orbit normal [m]")
     ax.set_title("out of plane")
