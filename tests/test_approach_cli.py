@@ -114,3 +114,21 @@ def test_console_script_runs_without_traceback(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     proc = subprocess.run([exe, "--version"], capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stdout.startswith("rvd ")
+
+
+def test_px_command_matches_library(capsys):
+    import numpy as np
+
+    from rvd import gravity
+
+    code, out, err = run(["px", "--field", "egm96", "--degree", "4", "--r-eci", "6730000", "0",
+                          "0", "--v-eci", "0", "6790", "3690", "--greenwich-angle", "0.3"],
+                         capsys)
+    assert code == 0, err
+    data = json.loads(out)
+    expected = gravity.px_lvlh(gravity.load_field("egm96", 4, 4), [6.73e6, 0, 0],
+                               [0, 6790, 3690], 0.3)
+    assert np.allclose(data["px_lvlh_1_s2"], expected, rtol=1e-14, atol=0)
+    code, out, err = run(["px", "--field", "egm96", "--degree", "13", "--r-eci", "6730000",
+                          "0", "0", "--v-eci", "0", "6790", "3690"], capsys)
+    assert code == 2 and "degree 13 is above" in err
