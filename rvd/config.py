@@ -311,10 +311,7 @@ def _read_horizon(h: _Table, objective_has_time: bool) -> Horizon:
                              "time; this problem has a fixed duration_s")
         max_duration, min_duration = None, 0.0
     method = h.string("method", "radau", METHODS)
-    if h.has("degree") and method != "radau":
-        raise InputError(f"{h.key('degree')} applies to method 'radau' only (method is "
-                         f"{method!r})")
-    degree = h.integer("degree", 3, minimum=1)
+    degree = h.integer("degree", 3, minimum=1)  # used by "radau" only (ignored otherwise)
     if degree > 9:
         raise InputError(f"{h.key('degree')} must be <= 9, got {degree}")
     horizon = Horizon(
