@@ -40,15 +40,16 @@ Timing: ``time.perf_counter``, the garbage collector off during a call; the mach
 (2 cores), so every figure is the **min** over calls (``xK`` in the solve table): 5 calls when
 a solve takes < 100 ms, 3 below 1 s, else 1. Every call of ``solve_problem`` rebuilds the OCP,
 so, to keep the full run near 10 minutes, an rvd row stops repeating once its calls have used
-``--budget`` seconds (2 s, 1 s with ``--quick``; twice that for an as-shipped row), except the
+``--budget`` seconds (1 s; twice that for an as-shipped row), except the
 figures of the goal (``vbar_approach`` as shipped at every N, and every row at N = 100) and
 the peers, which always get every call. Skipped, to keep the run bounded: a combination whose
 first call took more than ``--max-seconds`` (30 s) is not run at larger N, nor one whose own
 growth between its last two N (exponent clamped to [1, 2]) predicts more than that
 (``skipped: slow``), nor one that failed or was infeasible at the two previous N
-(``skipped: fails``). The problems are run N by N; past ``--time-limit`` (600 s) only the goal
-problem and every problem's as-shipped row are run (``skipped: time``): the whole matrix takes
-about 17 minutes on 2 shared cores (``--time-limit 0``).
+(``skipped: fails``). The problems are run N by N (the goal first, then the cheapest so far);
+past ``--time-limit`` (600 s) only the goal problem and every problem's as-shipped row are
+run (``skipped: time``): the whole matrix takes about 17 minutes on 2 shared cores
+(``--time-limit 0``).
 
 Then, for ``vbar_approach`` at N = 100, the ratio of every entry's solve time to the fastest
 peer, and the growth exponent p of rvd's as-shipped solve time, t ~ N^p (least-squares fit of
@@ -696,21 +697,23 @@ def print_case(case: Case, rows: list[Row], cells: dict, Ns, out) -> None:
             text = dv_cell(cell, n) if cell is not None and cell.ok else _status_text(cell)
             line += f"{text:>{cw}}"
         out(line)
+    # why a cell holds no figures, grouped by reason: "row (N=a,b), row (N=c):\n  reason"
+    reasons: dict[str, dict[str, list[int]]] = {}
     for row in rows:
-        seen: dict[tuple[str, str], list[int]] = {}
         for n in Ns:
             c = cells.get((row.label, n))
-            if c is not None and c.note and c.status not in ("optimal", "n/a"):
-                key = (c.status, c.note if c.status in ("slow", "missing") else
-                       c.note.rsplit(" (", 1)[0])
-                seen.setdefault(key, []).append(n)
-        for (status, note), ns in seen.items():
-            where = "" if status in ("slow", "missing") else f" at N={','.join(map(str, ns))}"
-            out(f"    {row.label}: {status}{where}: {note}")
-    na = sorted({f"{row.label}: {cells[(row.label, n)].note[:110]}" for row in rows for n in Ns
-                 if (row.label, n) in cells and cells[(row.label, n)].status == "n/a"})
-    if na:
-        out("    n/a: " + "\n         ".join(na))
+            if c is None or c.ok or not c.note:
+                continue
+            if c.status in ("n/a", "time", "missing"):
+                reason = f"{_status_text(c)}: {c.note}"
+            elif c.status in ("slow", "fails"):
+                reason = f"{_status_text(c)} ({c.note})"
+            else:  # failed / infeasible / error: the solver's words, without the wall time
+                reason = f"{c.status}: {c.note.rsplit(' (', 1)[0]}"
+            reasons.setdefault(reason, {}).setdefault(row.label, []).append(n)
+    for reason, where in reasons.items():
+        rows_text = ", ".join(f"{lbl} (N={','.join(map(str, ns))})" for lbl, ns in where.items())
+        out(f"    {rows_text}:\n      {reason[:160]}")
 
 
 def _ms(seconds: float) -> str:
@@ -866,15 +869,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-seconds", type=float, default=30.0,
                     help="skip a combination at larger N once a call took longer (default 30)")
     ap.add_argument("--budget", type=float, default=None,
-                    help="seconds of calls per rvd matrix cell before repeats stop (default 2; "
-                         "1 with --quick)")
+                    help="seconds of calls per rvd matrix cell before repeats stop (default 1)")
     ap.add_argument("--time-limit", type=float, default=600.0,
                     help="past this many seconds, run only the goal problem and the "
                          "as-shipped rows (default 600; 0: no limit)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     args = ap.parse_args(argv)
     if args.budget is None:
-        args.budget = 1.0 if args.quick else 2.0
+        args.budget = 1.0
     Ns = tuple(int(n) for n in args.N.split(",")) if args.N else (
         N_QUICK if args.quick else N_FULL)
     Ns = tuple(sorted(set(Ns)))
@@ -906,7 +908,8 @@ def main(argv: list[str] | None = None) -> int:
     runs = [CaseRun(case, Ns, args, log) for case in items]
     # N by N over all problems, so that a --time-limit cuts the largest N, not whole problems
     for N in Ns:
-        for run in runs:
+        # the goal first, then the cheapest problems so far: a time limit cuts the dearest
+        for run in sorted(runs, key=lambda r: (r.case.name != GOAL_PROBLEM, r.seconds)):
             run.run(N, deadline)
     results: dict = {}
     for run in runs:
