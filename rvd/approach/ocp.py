@@ -217,8 +217,7 @@ class ApproachOCP:
 
     @property
     def duration_guess(self) -> float:
-        h = self.problem.horizon
-        return h.duration_s if h.duration_s is not None else h.max_duration_s
+        return _horizon_length(self.problem)
 
 
 def _horizon_length(problem: Problem) -> float:
@@ -360,14 +359,11 @@ def check_boundary_states(problem: Problem, eps: float) -> None:
     """An initial, final or waypoint state that violates a constraint is an input error."""
     T = _horizon_length(problem)
     checks = [("initial state", 0.0, problem.initial_position_m, problem.initial_velocity_m_s)]
-    if problem.horizon.duration_s is not None:
-        checks.append(("final state", T, problem.final_position_m, problem.final_velocity_m_s))
-    else:
-        checks.append(("final state", None, problem.final_position_m,
-                       problem.final_velocity_m_s))
+    # a free final time has no known time: the final state is checked against every window
+    checks.append(("final state", problem.horizon.duration_s, problem.final_position_m,
+                   problem.final_velocity_m_s))
     for w in problem.waypoints:
-        checks.append((f"waypoint[{w.index}]", w.time_s, w.position_m,
-                       w.velocity_m_s if w.velocity_m_s is not None else None))
+        checks.append((f"waypoint[{w.index}]", w.time_s, w.position_m, w.velocity_m_s))
     for label, t, r, v in checks:
         for c in problem.constraints:
             if c.kind == "plume-impingement":

@@ -204,8 +204,7 @@ def constraint_margins(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> dict[str, dic
 # --------------------------------------------------------------------------------------------
 
 
-def _solver_options(problem: Problem, name: str, ocp: ocp_mod.ApproachOCP,
-                    warm_multipliers: bool) -> dict[str, Any]:
+def _solver_options(problem: Problem, name: str, ocp: ocp_mod.ApproachOCP) -> dict[str, Any]:
     user = dict(problem.solver_options)
     if name == "ipopt":
         ipopt = {"print_level": user.get("print_level", 0), "sb": "yes",
@@ -213,9 +212,6 @@ def _solver_options(problem: Problem, name: str, ocp: ocp_mod.ApproachOCP,
                  # the default 1e-8 relaxation lets bounded slacks undercut the true fuel
                  "bound_relax_factor": 0.0,
                  "mu_strategy": "monotone"}
-        if warm_multipliers:
-            ipopt.update({"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9,
-                          "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6})
         return {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
     if name == "fatrop":
         fatrop = {"print_level": user.get("print_level", 0), "max_iter": user.get("max_iter", 3000),
@@ -289,10 +285,10 @@ def _is_qp(builder) -> bool:
     return bool(ca.is_linear(nlp["g"], x) and ca.is_quadratic(nlp["f"], x))
 
 
-def _run(ocp: ocp_mod.ApproachOCP, name: str, x0: np.ndarray | None, lam=None):
+def _run(ocp: ocp_mod.ApproachOCP, name: str, x0: np.ndarray | None):
     b = ocp.builder
     t_build = time.perf_counter()
-    opts = _solver_options(ocp.problem, name, ocp, lam is not None)
+    opts = _solver_options(ocp.problem, name, ocp)
     if name == "highs":
         if not _is_qp(b):
             raise InputError("solver.name = 'highs' needs a problem that transcribes to an LP "
@@ -307,8 +303,6 @@ def _run(ocp: ocp_mod.ApproachOCP, name: str, x0: np.ndarray | None, lam=None):
     args = b.bounds()._asdict()
     if x0 is not None:
         args["x0"] = x0
-    if lam is not None:
-        args["lam_x0"], args["lam_g0"] = lam
     t0 = time.perf_counter()
     res = solver(**args)
     stats = solver.stats()
@@ -322,8 +316,7 @@ def _run(ocp: ocp_mod.ApproachOCP, name: str, x0: np.ndarray | None, lam=None):
         stats = solver.stats()
     solve = time.perf_counter() - t0
     w = np.asarray(res["x"]).ravel()
-    lam_out = (np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel())
-    return w, float(res["f"]), stats, build, solve, lam_out
+    return w, stats, build, solve
 
 
 def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None = None,
@@ -348,7 +341,7 @@ def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None 
     if isinstance(warm_start, ApproachResult) and warm_start.w is not None and \
             warm_start.w.size == ocp.builder.n_w:
         x0 = warm_start.w
-    w, f, stats, solver_build, solve_time, lam = _run(ocp, name, x0)
+    w, stats, solver_build, solve_time = _run(ocp, name, x0)
     build_time += solver_build
     iterations = _iterations(stats)
 
@@ -364,7 +357,7 @@ def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None 
         t_b = time.perf_counter()
         ocp_mod.add_plume_constraints(ocp, new)
         build_time += time.perf_counter() - t_b
-        w, f, stats, solver_build, dt, lam = _run(ocp, name, w)
+        w, stats, solver_build, dt = _run(ocp, name, w)
         build_time += solver_build
         solve_time += dt
         iterations += _iterations(stats)
