@@ -14,21 +14,47 @@ Each equation set is a pure function of CasADi values with a named ``casadi.Func
 it; the ``*_augmented_function`` forms add the target's inertial state (Henderson Appendix A,
 states 27-32) and the Greenwich angle, giving autonomous ``f(x, u, p)`` dynamics that the
 integrators and the transcriptions take as they are.
+
+Model descriptions (:class:`rvd.model.ModelDescription`: ``f(x, u, p)`` with named, unit-carrying
+blocks) of these forms: :func:`cw_model`, :func:`augmented_model` (13 states),
+:func:`reference_parameter_model` (6 states, the reference orbit as time-varying parameters
+supplied by :func:`reference_parameters`) and :func:`inertial_point_model`.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import casadi as ca
+import numpy as np
 
 from rvd import frames
 from rvd.constants import OMEGA_EARTH
+from rvd.errors import InputError
 from rvd.gravity import GravityField
+from rvd.model import Block, ModelDescription, vector_block
 
-STATE_NAMES = ("r_ct_lvlh_x", "r_ct_lvlh_y", "r_ct_lvlh_z",
-               "v_ct_lvlh_x", "v_ct_lvlh_y", "v_ct_lvlh_z")
-STATE_UNITS = ("m", "m", "m", "m/s", "m/s", "m/s")
-CONTROL_NAMES = ("a_cmd_lvlh_x", "a_cmd_lvlh_y", "a_cmd_lvlh_z")
-CONTROL_UNITS = ("m/s^2", "m/s^2", "m/s^2")
+if TYPE_CHECKING:  # pragma: no cover
+    from rvd.orbit import Ephemeris
+
+# Blocks of the model descriptions (:func:`cw_model` ...). Scales are typical magnitudes of a
+# proximity-operations problem (the default variable scales of an OCP, which may override them).
+RELATIVE_STATE_BLOCKS = (
+    vector_block("r_ct_lvlh", "m", 1e3, "chaser position relative to the target, LVLH"),
+    vector_block("v_ct_lvlh", "m/s", 1.0, "chaser velocity relative to the target, rate in LVLH"),
+)
+CONTROL_BLOCKS = (
+    vector_block("a_cmd_lvlh", "m/s^2", 1e-3, "applied (thrust) specific force, LVLH"),
+)
+GREENWICH_BLOCK = Block("greenwich_angle", 1, "rad", 1.0,
+                        "Greenwich angle: ECEF = rot3(greenwich_angle) ECI")
+
+STATE_NAMES = tuple(lbl for b in RELATIVE_STATE_BLOCKS for lbl in b.labels)
+STATE_UNITS = tuple(b.unit for b in RELATIVE_STATE_BLOCKS for _ in range(b.size))
+CONTROL_NAMES = tuple(lbl for b in CONTROL_BLOCKS for lbl in b.labels)
+CONTROL_UNITS = tuple(b.unit for b in CONTROL_BLOCKS for _ in range(b.size))
 #: Names and units of the augmented state: relative state, target inertial state, Greenwich angle.
 AUGMENTED_STATE_NAMES = STATE_NAMES + ("r_tgt_eci_x", "r_tgt_eci_y", "r_tgt_eci_z",
                                        "v_tgt_eci_x", "v_tgt_eci_y", "v_tgt_eci_z",
@@ -270,3 +296,191 @@ def inertial_point_function(field: GravityField, omega_earth: float = OMEGA_EART
     g = field.eci_function()(x[0:3], x[6])[0]
     return ca.Function(f"rvd_inertial_{field.c_name}_aug_xdot", [x, u, p],
                        [ca.vertcat(x[3:6], g + u, omega_earth)], ["x", "u", "p"], ["xdot"])
+
+
+# --------------------------------------------------------------------------------------------
+# Model descriptions: f(x, u, p) with named, unit-carrying blocks (rvd.model)
+# --------------------------------------------------------------------------------------------
+
+_HENDERSON = "henderson_1992_nasa_cr185676"
+_SOURCES = {
+    "linear": f"{_HENDERSON} Eq. (2.15), Px from (2.13)-(2.14)",
+    "nonlinear": f"{_HENDERSON} Eq. (2.9), explicit form (henderson.md §2.2)",
+}
+
+
+def _check_model(model: str) -> None:
+    if model not in ("linear", "nonlinear"):
+        raise InputError(f"model must be 'linear' or 'nonlinear' here, got {model!r} "
+                         "(CW has its own description, cw_model)")
+
+
+def _target_blocks(field: GravityField) -> tuple[Block, Block]:
+    """r_tgt_eci, v_tgt_eci, scaled by the field's reference radius and circular speed."""
+    return (vector_block("r_tgt_eci", "m", field.radius, "target position, ECI"),
+            vector_block("v_tgt_eci", "m/s", math.sqrt(field.mu / field.radius),
+                         "target velocity, ECI"))
+
+
+def cw_model() -> ModelDescription:
+    r"""Clohessy-Wiltshire as a model description: :func:`cw_autonomous_function`
+    ``rvd_cw_aug_xdot``, x = (r_ct_lvlh, v_ct_lvlh), u = a_cmd_lvlh, p = (n,).
+
+    Source: henderson_1992_nasa_cr185676 Eq. (2.20), from (2.15) with (2.17)-(2.19).
+
+    .. math::
+        \dot r_{ct} = v_{ct},\qquad
+        \dot v_{ct} = \big(2n\dot z,\ -n^2 y,\ 3n^2 z - 2n\dot x\big)^T + a_{cmd},
+        \qquad r_{ct} = (x, y, z)^T
+    """
+    return ModelDescription(
+        name="cw",
+        f=cw_autonomous_function(),
+        states=RELATIVE_STATE_BLOCKS,
+        controls=CONTROL_BLOCKS,
+        parameters=(Block("n", 1, "rad/s", 1e-3, "mean motion of the circular reference orbit"),),
+        source=f"{_HENDERSON} Eq. (2.20), from (2.15) with (2.17)-(2.19)",
+    )
+
+
+def augmented_model(model: str, field: GravityField,
+                    omega_earth: float = OMEGA_EARTH) -> ModelDescription:
+    r"""The 13-state autonomous form :func:`augmented_function` as a model description,
+    named ``rel_<model>_<field>_aug``: x = (r_ct_lvlh, v_ct_lvlh, r_tgt_eci, v_tgt_eci,
+    greenwich_angle), u = a_cmd_lvlh, no parameters.
+
+    Source: henderson_1992_nasa_cr185676 Eq. (2.9) (``"nonlinear"``) or (2.15)
+    (``"linear"``), with the target's inertial state of Appendix A, states 27-32. Deviation:
+    the Greenwich angle (:math:`\dot\theta_G = \omega_E`) is an added state (Not in report).
+
+    .. math::
+        \dot r_{ct} = v_{ct},\quad \dot v_{ct} = \text{(2.9) or (2.15)},\quad
+        \dot r_{tgt} = v_{tgt},\quad \dot v_{tgt} = G(r_{tgt}, \theta_G),\quad
+        \dot\theta_G = \omega_E
+    """
+    _check_model(model)
+    return ModelDescription(
+        name=f"rel_{model}_{field.c_name}_aug",
+        f=augmented_function(model, field, omega_earth),
+        states=(*RELATIVE_STATE_BLOCKS, *_target_blocks(field), GREENWICH_BLOCK),
+        controls=CONTROL_BLOCKS,
+        source=f"{_SOURCES[model]}; Appendix A states 27-32 (target); Greenwich angle "
+               "added (Not in report)",
+    )
+
+
+_PX_COMPONENTS = tuple(f"{row}{col}" for col in "xyz" for row in "xyz")  # column-major
+
+
+def reference_parameter_model(model: str, field: GravityField,
+                              omega_earth: float = OMEGA_EARTH) -> ModelDescription:
+    r"""Relative motion with the reference-orbit quantities as time-varying parameters:
+    6 states, ``rvd_rel_<model>_<field>_tv_xdot`` (x_ct_lvlh, a_cmd_lvlh, p_ref) ->
+    xdot_ct_lvlh, named ``rel_<model>_<field>_tv``; :func:`reference_parameters` gives p(t).
+
+    * ``"linear"``: ``p_ref_lvlh`` = (px_lvlh (9, column-major) [1/s^2], omega_lvlh [rad/s],
+      omegadot_lvlh [rad/s^2]) at the target, Henderson (2.15):
+
+      .. math:: \ddot{ar X} = (ar P_x - WW - \dot W)ar X - 2W\dot{ar X} + ar A
+
+    * ``"nonlinear"``: ``p_ref_eci`` = (r_tgt_eci [m], v_tgt_eci [m/s], greenwich_angle [rad]),
+      the exact form (2.9) of :func:`relative_function`.
+
+    The target's orbit is a known function of time when the horizon is fixed, so these 6-state
+    forms replace the 13-state :func:`augmented_model` (and the linear one is linear in x
+    and u: an LP/QP after transcription).
+
+    Source: henderson_1992_nasa_cr185676 Eq. (2.15) with (2.13)-(2.14), or Eq. (2.9); the target
+    orbit of Appendix A states 27-32 supplied as parameters.
+    """
+    _check_model(model)
+    x = ca.SX.sym("x_ct_lvlh", 6)
+    a = ca.SX.sym("a_cmd_lvlh", 3)
+    if model == "linear":
+        px = ca.SX.sym("px_lvlh", 9)
+        omega = ca.SX.sym("omega_lvlh", 3)
+        omega_dot = ca.SX.sym("omegadot_lvlh", 3)
+        p = ca.vertcat(px, omega, omega_dot)
+        p_name = "p_ref_lvlh"
+        xdot = linear_function()(x, a, ca.reshape(px, 3, 3), omega, omega_dot)
+        blocks = (
+            Block("px_lvlh", 9, "1/s^2", 1e-6,
+                  "gravity-gradient matrix at the target, LVLH, column-major", _PX_COMPONENTS),
+            vector_block("omega_lvlh", "rad/s", 1e-3, "LVLH angular velocity w.r.t. ECI, LVLH"),
+            vector_block("omegadot_lvlh", "rad/s^2", 1e-6, "its rate, LVLH"),
+        )
+    else:
+        r_tgt = ca.SX.sym("r_tgt_eci", 3)
+        v_tgt = ca.SX.sym("v_tgt_eci", 3)
+        theta = ca.SX.sym("greenwich_angle")
+        p = ca.vertcat(r_tgt, v_tgt, theta)
+        p_name = "p_ref_eci"
+        xdot = relative_function("nonlinear", field, omega_earth)(
+            x, a, ca.vertcat(r_tgt, v_tgt), theta)[0]
+        blocks = (*_target_blocks(field), GREENWICH_BLOCK)
+    f = ca.Function(f"rvd_rel_{model}_{field.c_name}_tv_xdot", [x, a, p], [xdot],
+                    ["x_ct_lvlh", "a_cmd_lvlh", p_name], ["xdot_ct_lvlh"])
+    return ModelDescription(
+        name=f"rel_{model}_{field.c_name}_tv",
+        f=f,
+        states=RELATIVE_STATE_BLOCKS,
+        controls=CONTROL_BLOCKS,
+        parameters=blocks,
+        source=f"{_SOURCES[model]}; target orbit (Appendix A states 27-32) as time-varying "
+               "parameters",
+        time_varying_parameters=True,
+    )
+
+
+def reference_parameters(model: str, field: GravityField, ephemeris: Ephemeris,
+                         omega_earth: float = OMEGA_EARTH) -> Callable[[float], np.ndarray]:
+    """``p(t)``: the numeric parameter vector of :func:`reference_parameter_model` at time
+    ``t`` [s] along the target's orbit ``ephemeris`` (:class:`rvd.orbit.Ephemeris`, whose
+    ``state(t)`` is (r_tgt_eci, v_tgt_eci, greenwich_angle)).
+
+    ``"linear"``: (px_lvlh column-major, omega_lvlh, omegadot_lvlh) from
+    :func:`reference_function`; ``"nonlinear"``: the ephemeris state itself.
+    """
+    _check_model(model)
+    eph_field = getattr(ephemeris, "field", field)
+    if eph_field.name != field.name:
+        raise InputError(f"the ephemeris is propagated in field {eph_field.name!r}, the model "
+                         f"uses {field.name!r}")
+    if model == "nonlinear":
+        def p_of_t(t: float) -> np.ndarray:
+            return ephemeris.state(t)
+        return p_of_t
+
+    ref = reference_function(field, omega_earth)
+
+    def p_of_t(t: float) -> np.ndarray:
+        state = ephemeris.state(t)
+        _, omega, omega_dot, _, _, px = ref(state[0:6], state[6])
+        return np.r_[np.asarray(px).ravel(order="F"), np.asarray(omega).ravel(),
+                     np.asarray(omega_dot).ravel()]
+    return p_of_t
+
+
+def inertial_point_model(field: GravityField,
+                         omega_earth: float = OMEGA_EARTH) -> ModelDescription:
+    r"""One body in ``field``, :func:`inertial_point_function`, as a model description named
+    ``inertial_<field>_aug``: x = (r_eci, v_eci, greenwich_angle), u = a_eci, no parameters.
+
+    .. math:: \dot r = v,\qquad \dot v = G(r, \theta_G) + a,\qquad
+        \dot\theta_G = \omega_E
+
+    Source: henderson_1992_nasa_cr185676 Appendix A states 27-32 (geodesic point,
+    :math:`\ddot X_o = G(X_o)`) with the gravity of Appendix B. Deviation: the applied force
+    ``a_eci`` and the Greenwich angle are added (Not in report).
+    """
+    return ModelDescription(
+        name=f"inertial_{field.c_name}_aug",
+        f=inertial_point_function(field, omega_earth),
+        states=(vector_block("r_eci", "m", field.radius, "position, ECI"),
+                vector_block("v_eci", "m/s", math.sqrt(field.mu / field.radius),
+                             "velocity, ECI"),
+                GREENWICH_BLOCK),
+        controls=(vector_block("a_eci", "m/s^2", 1e-3, "applied specific force, ECI"),),
+        source=f"{_HENDERSON} Appendix A states 27-32, gravity Appendix B; a_eci and the "
+               "Greenwich angle added (Not in report)",
+    )
