@@ -41,10 +41,11 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from rvd.approach.constraints import CONSTRAINT_TYPES, ENFORCE, PathConstraint
+from rvd.approach.problem import Horizon, Problem, TargetOrbit, Waypoint
 from rvd.errors import InputError
 
 MODELS = ("cw", "linear", "nonlinear")
@@ -53,11 +54,14 @@ OBJECTIVES = ("fuel-l1", "fuel-l2", "energy", "time")
 GRAVITY = ("point_mass", "j2", "egm96")
 GUESSES = ("straight-line", "cw-natural", "zero")
 
-_WINDOW = {"from_time_s": ("time", 0.0), "to_time_s": ("time", math.inf)}
+_WINDOW = {"from_time_s": ("time", 0.0), "to_time_s": ("time", math.inf),
+           "enforce": ("enforce", "nodes")}
 
 #: Keys of each ``[[constraint]]`` kind (besides ``kind``): key -> (type, default); a default
 #: of ``None`` means required. Types: "vector" (3 numbers), "positive", "number", "time"
-#: (non-negative, may be inf). ``from_time_s``/``to_time_s`` bound when it is enforced.
+#: (non-negative, may be inf). ``from_time_s``/``to_time_s`` bound when it is enforced;
+#: ``enforce = "nodes" | "dense"``: at the transcription's points only, or also between them
+#: (the margin is tightened until the dense check of the verified trajectory holds).
 CONSTRAINT_KEYS: dict[str, dict[str, tuple[str, Any]]] = {
     # allowed region: angle between (r - apex) and axis <= half angle
     "approach-cone": {"apex_m": ("vector", None), "axis": ("vector", None),
@@ -79,89 +83,6 @@ CONSTRAINT_KEYS: dict[str, dict[str, tuple[str, Any]]] = {
 # --------------------------------------------------------------------------------------------
 # Dataclasses
 # --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class TargetOrbit:
-    semi_major_axis_m: float
-    eccentricity: float
-    inclination_rad: float
-    raan_rad: float
-    arg_perigee_rad: float
-    true_anomaly_rad: float
-    gravity: str
-    gravity_degree: int | None = None
-
-    @property
-    def circular(self) -> bool:
-        return self.eccentricity == 0.0
-
-
-@dataclass(frozen=True)
-class Horizon:
-    duration_s: float | None  # fixed final time, or None (free: objective "time")
-    max_duration_s: float | None
-    min_duration_s: float
-    intervals: int
-    method: str
-    degree: int
-    control: str
-    integrator: str
-    substeps: int
-
-    @property
-    def free(self) -> bool:
-        return self.duration_s is None
-
-
-@dataclass(frozen=True)
-class Constraint:
-    kind: str
-    index: int  # position in the file, for messages: constraint[index]
-    params: dict[str, Any]
-
-    @property
-    def label(self) -> str:
-        return f"{self.kind} (constraint[{self.index}])"
-
-
-@dataclass(frozen=True)
-class Waypoint:
-    time_s: float
-    position_m: tuple[float, float, float]
-    velocity_m_s: tuple[float, float, float] | None
-    index: int
-
-
-@dataclass(frozen=True)
-class Problem:
-    name: str
-    description: str
-    source: str
-    target: TargetOrbit
-    model: str
-    horizon: Horizon
-    initial_position_m: tuple[float, float, float]
-    initial_velocity_m_s: tuple[float, float, float]
-    final_position_m: tuple[float, float, float]
-    final_velocity_m_s: tuple[float, float, float]
-    max_accel_m_s2: float
-    thrust_limit: str
-    objective_weights: dict[str, float]
-    constraints: tuple[Constraint, ...] = ()
-    waypoints: tuple[Waypoint, ...] = ()
-    solver: str = "ipopt"
-    solver_options: dict[str, Any] = field(default_factory=dict)
-    initial_guess: str = "straight-line"
-    verification_model: str = "nonlinear"
-    position_tolerance_m: float = 1.0
-    velocity_tolerance_m_s: float = 1e-2
-
-    @property
-    def objective_kind(self) -> str:
-        if len(self.objective_weights) == 1:
-            return next(iter(self.objective_weights))
-        return "weighted"
 
 
 # --------------------------------------------------------------------------------------------
@@ -353,13 +274,15 @@ def _read_objective(o: _Table) -> dict[str, float]:
     return weights
 
 
-def _read_constraint(c: _Table, index: int) -> Constraint:
+def _read_constraint(c: _Table, index: int) -> PathConstraint:
     kind = c.string("kind", choices=tuple(CONSTRAINT_KEYS))
     params: dict[str, Any] = {}
     for key, (kind_of_value, default) in CONSTRAINT_KEYS[kind].items():
         default = ... if default is None else default
         if kind_of_value == "vector":
             params[key] = c.vector(key, list(default) if default is not ... else ...)
+        elif kind_of_value == "enforce":
+            params[key] = c.string(key, default, ENFORCE)
         elif kind_of_value == "time":
             params[key] = c.number(key, default, nonnegative=True, allow_inf=True)
         elif kind_of_value == "positive":
@@ -386,7 +309,7 @@ def _read_constraint(c: _Table, index: int) -> Constraint:
         raise InputError(f"{c.key('slope_1_s')} must not be negative")
     if params["from_time_s"] >= params["to_time_s"]:
         raise InputError(f"{c.key('from_time_s')} must be before {c.key('to_time_s')}")
-    return Constraint(kind=kind, index=index, params=params)
+    return CONSTRAINT_TYPES[kind](index=index, **params)
 
 
 def parse_problem(data: dict, source: str = "<string>") -> Problem:

@@ -26,15 +26,15 @@ applied specific force :math:`a` [m/s^2, LVLH] is a linear map of it:
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
 from rvd import gravity
-from rvd.approach import constraints as cons
-from rvd.config import Problem
+from rvd.approach.problem import Problem
 from rvd.dynamics import relative_motion as rm
 from rvd.errors import InputError
 from rvd.integrators import propagate
@@ -86,24 +86,41 @@ class ApproachModel:
         return propagate(f_tgt, np.r_[self.x_tgt0_eci, 0.0], t_grid, rtol=1e-11, atol=1e-6)
 
 
+@functools.lru_cache(maxsize=16)
+def _field(gravity_name: str, degree: int | None) -> gravity.GravityField:
+    if gravity_name == "egm96":
+        return gravity.load_field("egm96", degree, degree)
+    if degree is not None:
+        raise InputError("target.gravity_degree applies to gravity = 'egm96' only")
+    return gravity.load_field(gravity_name)
+
+
+@functools.lru_cache(maxsize=32)
+def _dynamics(model: str, free: bool, gravity_name: str, degree: int | None):
+    """The (cached) Functions of one model: f(x, u, p) (None for time-varying models, built
+    with their ephemeris) and the truth model."""
+    field = _field(gravity_name, degree)
+    truth = rm.augmented_function("nonlinear", field)
+    if model == "cw":
+        return rm.cw_autonomous_function(), truth
+    if free:
+        return rm.augmented_function(model, field), truth
+    return None, truth
+
+
 def build_model(problem: Problem) -> ApproachModel:
     tgt = problem.target
-    if tgt.gravity == "egm96":
-        field = gravity.load_field("egm96", tgt.gravity_degree, tgt.gravity_degree)
-    else:
-        if tgt.gravity_degree is not None:
-            raise InputError("target.gravity_degree applies to gravity = 'egm96' only")
-        field = gravity.load_field(tgt.gravity)
+    field = _field(tgt.gravity, tgt.gravity_degree)
     x_tgt0 = state_from_elements(tgt.semi_major_axis_m, tgt.eccentricity, tgt.inclination_rad,
                                  tgt.raan_rad, tgt.arg_perigee_rad, tgt.true_anomaly_rad,
                                  field.mu)
     n = mean_motion(tgt.semi_major_axis_m, field.mu)
     rel0 = np.r_[problem.initial_position_m, problem.initial_velocity_m_s]
+    f, truth = _dynamics(problem.model, problem.horizon.free, tgt.gravity, tgt.gravity_degree)
     if problem.model == "cw":
-        f, p, x0 = rm.cw_autonomous_function(), np.array([n]), rel0
+        p, x0 = np.array([n]), rel0
     elif problem.horizon.free:
         # free final time: the target orbit rides along in the state (13 states)
-        f = rm.augmented_function(problem.model, field)
         p, x0 = np.zeros(0), np.r_[rel0, x_tgt0, 0.0]
     else:
         # fixed final time: the target orbit is a known function of time, so its LVLH frame,
@@ -111,9 +128,26 @@ def build_model(problem: Problem) -> ApproachModel:
         # linear model (2.15) then transcribes to an LP/QP)
         f, p = _time_varying_dynamics(problem.model, field, Ephemeris(field, x_tgt0))
         x0 = rel0
-    truth = rm.augmented_function("nonlinear", field)
     return ApproachModel(problem=problem, field=field, f=f, p=p, x0=x0, x_tgt0_eci=x_tgt0,
                          mean_motion=n, truth=truth)
+
+
+@functools.lru_cache(maxsize=16)
+def _tv_functions(model: str, field: gravity.GravityField):
+    """Cached ``f(x_ct_lvlh, a_cmd_lvlh, p)`` of a time-varying model and the reference
+    Function that supplies ``p``."""
+    x = ca.SX.sym("x_ct_lvlh", 6)
+    a = ca.SX.sym("a_cmd_lvlh", 3)
+    ref = rm.reference_function(field)
+    if model == "linear":
+        p = ca.SX.sym("p_ref_lvlh", 15)
+        xdot = rm.linear_function()(x, a, ca.reshape(p[0:9], 3, 3), p[9:12], p[12:15])
+    else:
+        p = ca.SX.sym("x_tgt_eci_greenwich", 7)
+        xdot = rm.relative_function("nonlinear", field)(x, a, p[0:6], p[6])[0]
+    f = ca.Function(f"rvd_rel_{model}_{field.c_name}_tv_xdot", [x, a, p], [xdot],
+                    ["x", "u", "p"], ["xdot"])
+    return f, ref
 
 
 def _time_varying_dynamics(model: str, field: gravity.GravityField, ephemeris: Ephemeris):
@@ -122,26 +156,16 @@ def _time_varying_dynamics(model: str, field: gravity.GravityField, ephemeris: E
 
     ``"linear"``: p = (px_lvlh (9, column-major), omega_lvlh, omegadot_lvlh), Henderson
     (2.15); ``"nonlinear"``: p = (x_tgt_eci, greenwich_angle), the exact form (2.9)."""
-    x = ca.SX.sym("x_ct_lvlh", 6)
-    a = ca.SX.sym("a_cmd_lvlh", 3)
-    ref = rm.reference_function(field)
+    f, ref = _tv_functions(model, field)
     if model == "linear":
-        p = ca.SX.sym("p", 15)
-        xdot = rm.linear_function()(x, a, ca.reshape(p[0:9], 3, 3), p[9:12], p[12:15])
-
         def p_of_t(t):
             state = ephemeris.state(t)
             _, omega, omega_dot, _, _, px = ref(state[0:6], state[6])
             return np.r_[np.asarray(px).ravel(order="F"), np.asarray(omega).ravel(),
                          np.asarray(omega_dot).ravel()]
     else:
-        p = ca.SX.sym("p", 7)
-        xdot = rm.relative_function("nonlinear", field)(x, a, p[0:6], p[6])[0]
-
         def p_of_t(t):
             return ephemeris.state(t)
-    f = ca.Function(f"rvd_rel_{model}_{field.c_name}_tv_xdot", [x, a, p], [xdot],
-                    ["x", "u", "p"], ["xdot"])
     return f, p_of_t
 
 
@@ -204,7 +228,9 @@ def controlled_dynamics(model: ApproachModel, ctrl: ControlModel) -> ca.Function
 
 @dataclass
 class ApproachOCP:
-    """A transcribed approach problem: the builder, the trajectory and what reads them."""
+    """A transcribed approach problem, built once per structure (:func:`structure_key`):
+    the builder, the trajectory, the names of its parameters, and :meth:`update` that sets
+    them (and the bounds and guesses) for another problem of the same structure."""
 
     problem: Problem
     model: ApproachModel
@@ -214,10 +240,58 @@ class ApproachOCP:
     range_scale: float
     velocity_scale: float
     eps: float = 0.0
+    structure: tuple = ()
+    #: time-varying reference parameters: (parameter name, fraction of the horizon)
+    reference_points: list = field(default_factory=list)
+    #: per range-gated constraint index: (activation parameter name, point indices)
+    gates: dict = field(default_factory=dict)
+    _geometry: dict = field(default_factory=dict)
 
     @property
     def duration_guess(self) -> float:
         return _horizon_length(self.problem)
+
+    def update(self, problem: Problem, *, warm=None, guess: str | None = None) -> None:
+        """Set parameters, bounds and guesses for ``problem`` (same structure)."""
+        key = structure_key(problem)
+        if key != self.structure:
+            raise InputError("this OCP was built for another problem structure; build a new one")
+        model = build_model(problem)
+        b, grid = self.builder, self.traj.grid
+        T = _horizon_length(problem)
+        if b.has_parameter("horizon.duration_s"):
+            b.set_parameter("horizon.duration_s", T)
+        if b.has_parameter("target.mean_motion_rad_s"):
+            b.set_parameter("target.mean_motion_rad_s", model.mean_motion)
+        for name, fraction in self.reference_points:
+            b.set_parameter(name, model.p(fraction * T))
+        ctrl = control_model(problem)
+        grid.set_control_bounds(ctrl.w_lb, ctrl.w_ub)
+        if b.has_parameter("thrust.max_accel_m_s2"):
+            b.set_parameter("thrust.max_accel_m_s2", ctrl.max_accel)
+        for c in problem.constraints:
+            for g, value in c.geometry_values().items():
+                b.set_parameter(f"constraint[{c.index}].{g}", value)
+        for wp in problem.waypoints:
+            b.set_parameter(f"waypoint[{wp.index}].position_m", wp.position_m)
+            if wp.velocity_m_s is not None:
+                b.set_parameter(f"waypoint[{wp.index}].velocity_m_s", wp.velocity_m_s)
+        for name, _ in self.gates.values():
+            b.set_parameter(name, 0.0)
+        x_final = np.full(model.nx, np.nan)
+        x_final[0:6] = np.r_[problem.final_position_m, problem.final_velocity_m_s]
+        grid.set_boundary(model.x0, x_final)
+        x_guess = guess_function(model, guess or problem.initial_guess, T, self.traj.N, warm)
+        grid.set_guess(x_guess, _control_guess(ctrl), T_num=T)
+        self.problem, self.model, self.ctrl = problem, model, ctrl
+
+    def quantities(self, x, w) -> dict:
+        """The named quantities a constraint or cost may ask for at a point."""
+        return {"r_ct_lvlh": x[0:3], "v_ct_lvlh": x[3:6], "a_cmd_lvlh": self.ctrl.accel(w)}
+
+    def geometry(self, c) -> dict:
+        """Constraint ``c``'s geometry parameters (symbols), by field name."""
+        return self._geometry[c.index]
 
 
 def _horizon_length(problem: Problem) -> float:
@@ -321,38 +395,37 @@ def _detour(r: np.ndarray, path: np.ndarray, keep_out) -> np.ndarray:
     return r
 
 
-def _in_window(params: dict, t: float, T: float) -> bool:
-    tol = TIME_TOL * T
-    return params["from_time_s"] - tol <= t <= params["to_time_s"] + tol
+def structure_key(problem: Problem) -> tuple:
+    """What fixes the NLP's structure: problems with equal keys share one build, and differ
+    only in parameter values (boundary states, horizon length, thrust limit, target orbit,
+    corridor geometry, waypoint positions)."""
+    hz = problem.horizon
+    timed = bool(problem.waypoints) or any(
+        c.from_time_s > 0 or math.isfinite(c.to_time_s) for c in problem.constraints)
+    return (
+        problem.model, problem.target.gravity, problem.target.gravity_degree,
+        problem.model == "cw" or problem.target.circular,
+        hz.free, hz.intervals, hz.method, hz.degree if hz.method == "radau" else None,
+        hz.control, hz.integrator, hz.substeps,
+        # windows and waypoint times pick nodes: they fix the structure with the horizon
+        (hz.duration_s if timed else None),
+        tuple(sorted(problem.objective_weights.items())), problem.thrust_limit,
+        tuple((type(c).__name__, c.index, c.enforce, c.from_time_s, c.to_time_s)
+              for c in problem.constraints),
+        tuple((w.time_s, w.velocity_m_s is not None) for w in problem.waypoints),
+        problem.solver, tuple(sorted(problem.solver_options.items())),
+    )
 
 
-def constraint_margin(c, x, a, eps: float, eps_a: float):
-    """Margin expression (>= 0 where it holds) of problem constraint ``c`` at a point."""
-    r, v = x[0:3], x[3:6]
-    prm = c.params
-    if c.kind == "approach-cone":
-        return cons.approach_cone_margin(r, ca.DM(prm["apex_m"]), ca.DM(prm["axis"]),
-                                         prm["half_angle_rad"], eps)
-    if c.kind == "keep-out-sphere":
-        return cons.keep_out_sphere_margin(r, ca.DM(prm["center_m"]), prm["radius_m"], eps)
-    if c.kind == "keep-out-ellipsoid":
-        return cons.keep_out_ellipsoid_margin(r, ca.DM(prm["center_m"]), prm["semi_axes_m"],
-                                              eps)
-    if c.kind == "closing-speed":
-        return cons.closing_speed_margin(r, v, ca.DM(prm["point_m"]), prm["slope_1_s"],
-                                         prm["offset_m_s"], eps)
-    if c.kind == "plume-impingement":
-        return cons.plume_margin(r, a, ca.DM(prm["point_m"]), prm["half_angle_rad"], eps, eps_a)
-    raise InputError(f"unknown constraint kind {c.kind!r}")  # pragma: no cover
+def _control_guess(ctrl: ControlModel) -> np.ndarray:
+    u_guess = np.where(ctrl.w_lb >= 0, 1e-3 * ctrl.max_accel, 0.0)
+    if ctrl.kind == "l2":
+        u_guess[3] = 1e-3 * ctrl.max_accel
+    return u_guess
 
 
-def constraint_scale(ocp_scales: tuple[float, float, float], kind: str) -> float:
-    range_scale, velocity_scale, accel_scale = ocp_scales
-    if kind == "closing-speed":
-        return velocity_scale
-    if kind == "plume-impingement":
-        return accel_scale
-    return range_scale
+def _numeric_time(t) -> float | None:
+    return float(t) if isinstance(t, float | int) else None
 
 
 def check_boundary_states(problem: Problem, eps: float) -> None:
@@ -366,22 +439,27 @@ def check_boundary_states(problem: Problem, eps: float) -> None:
         checks.append((f"waypoint[{w.index}]", w.time_s, w.position_m, w.velocity_m_s))
     for label, t, r, v in checks:
         for c in problem.constraints:
-            if c.kind == "plume-impingement":
+            if not c.state_only:
                 continue  # involves thrust, not the state
-            if v is None and c.kind == "closing-speed":
+            if v is None and "v_ct_lvlh" in c.needs:
                 continue
-            if t is not None and not _in_window(c.params, t, T):
+            if t is not None and not c.in_window(t, T):
                 continue
-            x = ca.DM(np.r_[r, v if v is not None else np.zeros(3)])
-            margin = float(constraint_margin(c, x, ca.DM.zeros(3), eps, 1e-12))
+            q = {"r_ct_lvlh": ca.DM(r), "v_ct_lvlh": ca.DM(v if v is not None else np.zeros(3)),
+                 "a_cmd_lvlh": ca.DM.zeros(3)}
+            margin = float(c.margin(q, None, eps, 1e-12))
             if margin < -1e-9 * max(1.0, abs(margin)):
-                unit = "m/s" if c.kind == "closing-speed" else "m"
-                raise InputError(f"the {label} violates {c.label} by {-margin:.6g} {unit}")
+                raise InputError(f"the {label} violates {c.label} by {-margin:.6g} {c.unit}")
 
 
 def build_ocp(problem: Problem, *, warm=None, guess: str | None = None,
               sym=ca.SX, solver: str | None = None) -> ApproachOCP:
-    """Transcribe ``problem`` into an NLP (builder + trajectory), ready to solve."""
+    """Transcribe ``problem`` into a parametric NLP (builder + trajectory), ready to solve.
+
+    Parameters of the built NLP (re-set by :meth:`ApproachOCP.update`): the horizon length
+    (fixed final time), the target's mean motion (CW) or the reference-orbit quantities at
+    every point (time-varying models), the thrust limit, every constraint's geometry and the
+    waypoints' states; boundary states and control limits are bounds."""
     model = build_model(problem)
     ctrl = control_model(problem)
     hz = problem.horizon
@@ -392,39 +470,58 @@ def build_ocp(problem: Problem, *, warm=None, guess: str | None = None,
     check_boundary_states(problem, eps)
     if hz.free:
         for c in problem.constraints:
-            if c.params["from_time_s"] > 0 or math.isfinite(c.params["to_time_s"]):
+            if c.from_time_s > 0 or math.isfinite(c.to_time_s):
                 raise InputError(f"{c.label}: from_time_s/to_time_s need a fixed "
                                  "horizon.duration_s (the objective minimizes time)")
+    builder = NLPBuilder(sym)
     f_w = controlled_dynamics(model, ctrl)
     x_scale = _state_scale(model, range_scale, velocity_scale)
     u_scale = np.full(ctrl.nw, ctrl.max_accel)
     x_final = np.full(model.nx, np.nan)
     x_final[0:6] = np.r_[problem.final_position_m, problem.final_velocity_m_s]
     x_guess = guess_function(model, guess or problem.initial_guess, T_len, N, warm)
-    u_guess = np.where(ctrl.w_lb >= 0, 1e-3 * ctrl.max_accel, 0.0)
-    if ctrl.kind == "l2":
-        u_guess[3] = 1e-3 * ctrl.max_accel
+    reference_points: list = []
     if hz.free:
         T = FreeTime(lb=max(hz.min_duration_s, 1e-3 * hz.max_duration_s), ub=hz.max_duration_s,
                      init=hz.max_duration_s)
     else:
-        T = float(hz.duration_s)
+        T = builder.parameter("horizon.duration_s", value=T_len)
+    if problem.model == "cw":
+        p = builder.parameter("target.mean_motion_rad_s", value=model.mean_motion)
+    elif callable(model.p):
+        n_ref = model.f.numel_in(2)
+
+        by_time: dict = {}
+
+        def p(t_nominal: float):
+            # one parameter per distinct point time, its value set from the ephemeris
+            key = round(t_nominal / T_len, 12)
+            if key not in by_time:
+                name = f"reference[{len(reference_points)}]"
+                reference_points.append((name, t_nominal / T_len))
+                by_time[key] = builder.parameter(name, n_ref, value=model.p(t_nominal))
+            return by_time[key]
+    else:
+        p = ca.DM(model.p)
 
     # Exact ZOH without state path constraints: eliminate the states (condensed LP/QP, the
     # smallest and fastest form); fatrop needs the stagewise structure.
     condensed = (hz.method == "exact-zoh" and not problem.constraints
                  and solver != "fatrop")
-    builder = NLPBuilder(sym)
     traj = transcribe(
-        builder, f_w, method=hz.method, N=N, T=T, x_scale=x_scale, u_scale=u_scale,
-        p=model.p if callable(model.p) else ca.DM(model.p), degree=hz.degree,
-        control=hz.control, integrator=hz.integrator,
-        n_substeps=hz.substeps, x_guess=x_guess, u_guess=u_guess, u_lb=ctrl.w_lb,
-        u_ub=ctrl.w_ub, x_initial=model.x0, x_final=x_final,
+        builder, f_w, method=hz.method, N=N, T=T, T_guess=T_len, x_scale=x_scale,
+        u_scale=u_scale, p=p, degree=hz.degree, control=hz.control, integrator=hz.integrator,
+        n_substeps=hz.substeps, x_guess=x_guess, u_guess=_control_guess(ctrl),
+        u_lb=ctrl.w_lb, u_ub=ctrl.w_ub, x_initial=model.x0, x_final=x_final,
         layout="condensed" if condensed else "stagewise",
     )
     ocp = ApproachOCP(problem=problem, model=model, ctrl=ctrl, builder=builder, traj=traj,
-                      range_scale=range_scale, velocity_scale=velocity_scale, eps=eps)
+                      range_scale=range_scale, velocity_scale=velocity_scale, eps=eps,
+                      structure=structure_key(problem), reference_points=reference_points)
+    for c in problem.constraints:
+        ocp._geometry[c.index] = {
+            g: builder.parameter(f"constraint[{c.index}].{g}", v.size, value=v)
+            for g, v in c.geometry_values().items()}
     _add_thrust_limits(ocp)
     _add_waypoints(ocp)
     _add_path_constraints(ocp)
@@ -434,6 +531,9 @@ def build_ocp(problem: Problem, *, warm=None, guess: str | None = None,
 
 def _add_thrust_limits(ocp: ApproachOCP) -> None:
     ctrl, b = ocp.ctrl, ocp.builder
+    if ctrl.kind != "l2" and ctrl.limit != "norm":
+        return  # per-axis limits are bounds
+    a_max = b.parameter("thrust.max_accel_m_s2", value=ctrl.max_accel)
     a2 = ctrl.max_accel**2
     for k, w in enumerate(ocp.traj.U):
         stage = k  # U[k] is a stage-k quantity (node N for linear controls)
@@ -444,13 +544,13 @@ def _add_thrust_limits(ocp: ApproachOCP) -> None:
             # its 1/eps curvature at a = 0 stalls IPOPT for any eps small enough to be exact.
             b.constraint(w[3] ** 2 - ca.dot(a, a), lb=0.0, ub=math.inf, group="thrust-norm",
                          stage=stage, time=ocp.traj.t[k], scale=a2)
-        elif ctrl.limit == "norm":
-            b.constraint(a2 - ca.dot(a, a), lb=0.0, ub=math.inf, group="thrust-norm",
+        else:
+            b.constraint(a_max**2 - ca.dot(a, a), lb=0.0, ub=math.inf, group="thrust-norm",
                          stage=stage, time=ocp.traj.t[k], scale=a2)
 
 
 def _add_waypoints(ocp: ApproachOCP) -> None:
-    prob, traj = ocp.problem, ocp.traj
+    prob, traj, b = ocp.problem, ocp.traj, ocp.builder
     T = prob.horizon.duration_s
     for wp in prob.waypoints:
         k_float = wp.time_s / T * traj.N
@@ -463,49 +563,60 @@ def _add_waypoints(ocp: ApproachOCP) -> None:
             raise InputError(f"waypoint[{wp.index}].time_s must be strictly inside the horizon")
         x = traj.X[k]
         group = f"waypoint[{wp.index}]"
-        ocp.builder.constraint(x[0:3] - ca.DM(wp.position_m), group=group, stage=k,
-                               time=wp.time_s, scale=ocp.range_scale)
+        r_wp = b.parameter(f"{group}.position_m", 3, value=wp.position_m)
+        b.constraint(x[0:3] - r_wp, group=group, stage=k, time=traj.t[k],
+                     scale=ocp.range_scale)
         if wp.velocity_m_s is not None:
-            ocp.builder.constraint(x[3:6] - ca.DM(wp.velocity_m_s), group=group, stage=k,
-                                   time=wp.time_s, scale=ocp.velocity_scale)
+            v_wp = b.parameter(f"{group}.velocity_m_s", 3, value=wp.velocity_m_s)
+            b.constraint(x[3:6] - v_wp, group=group, stage=k, time=traj.t[k],
+                         scale=ocp.velocity_scale)
+
+
+def _scale_of(ocp: ApproachOCP, c) -> float:
+    return {"range": ocp.range_scale, "velocity": ocp.velocity_scale,
+            "accel": ocp.ctrl.max_accel}[c.scale_kind]
+
+
+def _points_of(ocp: ApproachOCP, c) -> list[int]:
+    """Indices of the trajectory points where ``c`` is enforced (its time window; never the
+    fixed initial state, checked before the solve)."""
+    T = ocp.duration_guess
+    out = []
+    for i, pt in enumerate(ocp.traj.points):
+        if i == 0 and c.state_only:
+            continue
+        t_num = _numeric_time(pt.time)
+        if t_num is None:
+            t_num = ocp.traj.grid.numeric_time(0, 0.0) if pt.time is None else \
+                ocp.traj.grid._numeric_or_nan(pt.time)
+        if not math.isfinite(t_num) or c.in_window(t_num, T):
+            out.append(i)
+    return out
 
 
 def _add_path_constraints(ocp: ApproachOCP) -> None:
-    prob, traj, b = ocp.problem, ocp.traj, ocp.builder
-    T = ocp.duration_guess
-    scl = (ocp.range_scale, ocp.velocity_scale, ocp.ctrl.max_accel)
+    traj, b = ocp.traj, ocp.builder
     eps_a = 1e-9 * ocp.ctrl.max_accel
-    for c in prob.constraints:
-        if c.kind == "plume-impingement":
-            continue  # range-gated: added by add_plume_constraints once ranges are known
-        for i, pt in enumerate(traj.points):
-            t_num = pt.time if isinstance(pt.time, float | int) else None
-            if t_num is not None and not _in_window(c.params, float(t_num), T):
-                continue
-            if i == 0:
-                continue  # the fixed initial state, checked before the solve
-            margin = constraint_margin(c, pt.x, ocp.ctrl.accel(pt.u), ocp.eps, eps_a)
+    for c in ocp.problem.constraints:
+        g = ocp.geometry(c)
+        points = _points_of(ocp, c)
+        big = 0.0
+        if c.range_gated:
+            # Range-gated rows exist at every point of the window, each relaxed by an
+            # activation parameter s_j in {0, 1}: m_j + (1 - s_j) * big >= 0 (big bounds |m|,
+            # so an inactive row always holds). The solver sets s_j = 1 where the trajectory
+            # comes within range and re-solves: no rebuild.
+            name = f"constraint[{c.index}].active"
+            s_act = b.parameter(name, len(points), value=0.0)
+            ocp.gates[c.index] = (name, points)
+            big = 4.0 * ocp.ctrl.max_accel
+        for j, i in enumerate(points):
+            pt = traj.points[i]
+            margin = c.margin(ocp.quantities(pt.x, pt.u), g, ocp.eps, eps_a)
+            if c.range_gated:
+                margin = margin + (1.0 - s_act[j]) * big
             b.constraint(margin, lb=0.0, ub=math.inf, group=c.label, stage=pt.stage,
-                         time=pt.time, scale=constraint_scale(scl, c.kind))
-
-
-def add_plume_constraints(ocp: ApproachOCP, inside: set[tuple[int, int]]) -> int:
-    """Add the plume rows at the points ``(constraint index, point index)`` in ``inside``
-    (the points within the constraint's range); returns how many were added."""
-    prob, traj, b = ocp.problem, ocp.traj, ocp.builder
-    eps_a = 1e-9 * ocp.ctrl.max_accel
-    added = 0
-    for c in prob.constraints:
-        if c.kind != "plume-impingement":
-            continue
-        for i, pt in enumerate(traj.points):
-            if (c.index, i) not in inside:
-                continue
-            margin = constraint_margin(c, pt.x, ocp.ctrl.accel(pt.u), ocp.eps, eps_a)
-            b.constraint(margin, lb=0.0, ub=math.inf, group=c.label, stage=pt.stage,
-                         time=pt.time, scale=ocp.ctrl.max_accel)
-            added += 1
-    return added
+                         time=pt.time, scale=_scale_of(ocp, c))
 
 
 def objective_terms(ocp: ApproachOCP) -> dict[str, tuple]:

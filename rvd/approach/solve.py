@@ -19,11 +19,12 @@ import casadi as ca
 import numpy as np
 
 from rvd.approach import ocp as ocp_mod
-from rvd.config import Problem
+from rvd.approach.problem import Problem
 from rvd.errors import InputError
 from rvd.integrators import propagate
+from rvd.transcription.solvers import SOLVER_TYPES, iterations
 
-SOLVERS = ("ipopt", "fatrop", "highs")
+SOLVERS = tuple(SOLVER_TYPES)
 
 _IPOPT_INFEASIBLE = {"Infeasible_Problem_Detected", "Restoration_Failed",
                      "Converged_To_Local_Infeasibility", "Error_In_Step_Computation"}
@@ -55,6 +56,11 @@ class ApproachResult:
     verification: dict[str, Any] = field(default_factory=dict)
     worst_violations: list[dict[str, Any]] = field(default_factory=list)
     w: np.ndarray | None = None
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+    structure: tuple = ()
+    method: str = ""
+    method_reason: str = ""
 
     @property
     def duration_s(self) -> float:
@@ -87,7 +93,8 @@ class ApproachResult:
             "solver": self.solver,
             "solver_return_status": self.return_status,
             "model": p.model,
-            "method": p.horizon.method,
+            "method": self.method or p.horizon.method,
+            "method_reason": self.method_reason,
             "intervals": p.horizon.intervals,
             "worst_violations": list(self.worst_violations),
         }
@@ -170,31 +177,27 @@ def verify(model: ocp_mod.ApproachModel, t: np.ndarray, accel: np.ndarray,
 def constraint_margins(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> dict[str, dict[str, Any]]:
     """Smallest margin of each constraint over its points, in physical units (< 0: violated).
 
-    Margins are evaluated with the exact (unsmoothed) norms."""
-    prob, traj, b = ocp.problem, ocp.traj, ocp.builder
-    T = ocp.duration_guess
+    Margins are evaluated with the exact (unsmoothed) norms; range-gated constraints only at
+    the points inside their range."""
+    traj, b = ocp.traj, ocp.builder
     out: dict[str, dict[str, Any]] = {}
-    for c in prob.constraints:
+    for c in ocp.problem.constraints:
+        g = ocp.geometry(c)
         exprs, times = [], []
-        for pt in traj.points:
-            t_num = pt.time if isinstance(pt.time, float | int) else None
-            if t_num is not None and not ocp_mod._in_window(c.params, float(t_num), T):
-                continue
-            if c.kind == "plume-impingement":
-                d = pt.x[0:3] - ca.DM(c.params["point_m"])
-                inside = ca.norm_2(d) <= c.params["range_m"]
-                m = ocp_mod.constraint_margin(c, pt.x, ocp.ctrl.accel(pt.u), 0.0, 0.0)
-                exprs.append(ca.if_else(inside, m, math.inf))
-            else:
-                exprs.append(ocp_mod.constraint_margin(c, pt.x, ocp.ctrl.accel(pt.u), 0.0, 0.0))
+        for i in ocp_mod._points_of(ocp, c):
+            pt = traj.points[i]
+            m = c.margin(ocp.quantities(pt.x, pt.u), g, 0.0, 0.0)
+            if c.range_gated:
+                d = pt.x[0:3] - g["point_m"]
+                m = ca.if_else(ca.norm_2(d) <= c.range_m, m, math.inf)
+            exprs.append(m)
             times.append(pt.time)
         if not exprs:
             continue
         values = np.atleast_1d(np.asarray(b.value(ca.vertcat(*exprs), w), float)).ravel()
         t_vals = np.atleast_1d(np.asarray(b.value(ca.vertcat(*times), w), float)).ravel()
         k = int(np.argmin(values))
-        unit = {"closing-speed": "m/s", "plume-impingement": "m/s^2"}.get(c.kind, "m")
-        out[c.label] = {"min_margin": float(values[k]), "unit": unit,
+        out[c.label] = {"min_margin": float(values[k]), "unit": c.unit,
                         "at_time_s": float(t_vals[k]), "satisfied": bool(values[k] >= -1e-6)}
     return out
 
@@ -204,23 +207,12 @@ def constraint_margins(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> dict[str, dic
 # --------------------------------------------------------------------------------------------
 
 
-def _solver_options(problem: Problem, name: str, ocp: ocp_mod.ApproachOCP) -> dict[str, Any]:
-    user = dict(problem.solver_options)
-    if name == "ipopt":
-        ipopt = {"print_level": user.get("print_level", 0), "sb": "yes",
-                 "max_iter": user.get("max_iter", 3000), "tol": user.get("tol", 1e-8),
-                 # the default 1e-8 relaxation lets bounded slacks undercut the true fuel
-                 "bound_relax_factor": 0.0,
-                 "mu_strategy": "monotone"}
-        return {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
-    if name == "fatrop":
-        fatrop = {"print_level": user.get("print_level", 0), "max_iter": user.get("max_iter", 3000),
-                  "tol": user.get("tol", 1e-8)}
-        return {"fatrop": fatrop, "print_time": False, "error_on_fail": False,
-                "structure_detection": "auto", "equality": ocp.builder.equality(),
-                "expand": True}
-    return {"print_time": False, "error_on_fail": False,
-            "highs": {"output_flag": bool(user.get("print_level", 0))}}
+def solver_for(problem: Problem, name: str | None = None):
+    """The solver object of ``problem`` (``[solver]`` name and options, or ``name``)."""
+    name = name or problem.solver
+    if name not in SOLVER_TYPES:
+        raise InputError(f"solver {name!r} is not one of {list(SOLVER_TYPES)}")
+    return SOLVER_TYPES[name](**dict(problem.solver_options))
 
 
 def _status(name: str, stats: dict, violation: float, tol_violation: float) -> tuple[str, str]:
@@ -279,101 +271,132 @@ def _worst_by_group(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> list[dict]:
     return out
 
 
-def _is_qp(builder) -> bool:
-    nlp = builder.nlp()
-    x = nlp["x"]
-    return bool(ca.is_linear(nlp["g"], x) and ca.is_quadratic(nlp["f"], x))
+class ApproachSolver:
+    """One approach-problem structure built once, solved many times.
+
+    ``ApproachSolver(problem)`` transcribes ``problem`` into a parametric NLP and constructs
+    its solver; :meth:`solve` solves it for ``problem`` or for any other problem of the same
+    structure (:func:`rvd.approach.ocp.structure_key`: same model, method, grid, objective
+    and constraint kinds) with new boundary states, horizon length, thrust limit, target
+    orbit, corridor geometry or waypoint states, without rebuilding. A previous
+    :class:`ApproachResult` of the same structure warm-starts IPOPT from its primal-dual point.
+
+    Attributes:
+        build_time_s: transcription and solver construction [s].
+        builds: 1 (the number of NLP structures this object built).
+    """
+
+    def __init__(self, problem: Problem, *, solver: str | None = None, guess: str | None = None,
+                 warm=None):
+        t0 = time.perf_counter()
+        self.spec = solver_for(problem, solver)
+        self.guess = guess
+        self.ocp = ocp_mod.build_ocp(problem, warm=_warm_dict(warm), guess=guess,
+                                     solver=self.spec.name)
+        self.built = self.ocp.builder.solver(self.spec)
+        self.build_time_s = time.perf_counter() - t0
+        self.builds = 1
+        self._fresh = True  # the builder holds the build problem's guesses
+
+    @property
+    def structure(self) -> tuple:
+        return self.ocp.structure
+
+    def accepts(self, problem: Problem) -> bool:
+        """Can this build solve ``problem`` (same structure)?"""
+        return ocp_mod.structure_key(problem) == self.ocp.structure
+
+    def solve(self, problem: Problem | None = None, *, warm_start=None,
+              verify_solution: bool = True) -> ApproachResult:
+        """Solve for ``problem`` (default: the build's), warm-started from ``warm_start`` (an
+        :class:`ApproachResult` of this structure: primal-dual warm start; a JSON dict or a
+        result of another structure: its trajectory as the initial guess)."""
+        ocp = self.ocp
+        t_start = time.perf_counter()
+        if problem is not None and (problem is not ocp.problem or not self._fresh):
+            ocp.update(problem, warm=_warm_dict(warm_start), guess=self.guess)
+        elif warm_start is not None and not _same_structure(warm_start, ocp):
+            ocp.update(ocp.problem, warm=_warm_dict(warm_start), guess=self.guess)
+        self._fresh = False
+        problem = ocp.problem
+        update_time = time.perf_counter() - t_start
+
+        x0 = lam_x = lam_g = None
+        if _same_structure(warm_start, ocp):
+            x0, lam_x, lam_g = warm_start.w, warm_start.lam_x, warm_start.lam_g
+        sol = self.built.solve(x0=x0, lam_x0=lam_x, lam_g0=lam_g)
+        solve_time = sol.stats.get("t_wall_total", None)
+        solve_time = time.perf_counter() - t_start - update_time if solve_time is None else \
+            float(solve_time)
+        iters = iterations(sol.stats)
+
+        # Range-gated constraints (plume impingement): activate their rows where the
+        # trajectory is inside the range and re-solve from the last point (primal-dual),
+        # until the set of points inside stops growing.
+        plume_rounds = 0
+        active = {ci: np.zeros(len(pts)) for ci, (_, pts) in ocp.gates.items()}
+        while ocp.gates:
+            grew = False
+            for ci, (name, pts) in ocp.gates.items():
+                inside = _gate_points(ocp, ci, pts, sol.w)
+                new = inside & (active[ci] == 0)
+                if new.any():
+                    active[ci][new] = 1.0
+                    ocp.builder.set_parameter(name, active[ci])
+                    grew = True
+            if not grew or plume_rounds >= 8:
+                break
+            t_b = time.perf_counter()
+            sol = self.built.solve(x0=sol.w, lam_x0=sol.lam_x, lam_g0=sol.lam_g)
+            solve_time += time.perf_counter() - t_b
+            iters += iterations(sol.stats)
+            plume_rounds += 1
+        result = _result(ocp, self.spec.name, sol, iters, solve_time,
+                         self.build_time_s if self.builds and not hasattr(self, "_reported")
+                         else 0.0, plume_rounds)
+        self._reported = True
+        if verify_solution and result.status == "optimal":
+            result.verification = verify(ocp.model, result.t_s, result.accel_m_s2,
+                                         ocp.traj.control)
+        return result
 
 
-def _run(ocp: ocp_mod.ApproachOCP, name: str, x0: np.ndarray | None):
-    b = ocp.builder
-    t_build = time.perf_counter()
-    opts = _solver_options(ocp.problem, name, ocp)
-    if name == "highs":
-        if not _is_qp(b):
-            raise InputError("solver.name = 'highs' needs a problem that transcribes to an LP "
-                             "or QP (linear dynamics 'cw', fuel-l1 or energy objective, no "
-                             "corridor constraints); use 'ipopt'")
-        solver = ca.qpsol("rvd_qp", "highs", b.nlp(), opts)
-    elif name == "fatrop":
-        solver = b.nlpsol("fatrop", opts)
-    else:
-        solver = b.nlpsol("ipopt", opts)
-    build = time.perf_counter() - t_build
-    args = b.bounds()._asdict()
-    if x0 is not None:
-        args["x0"] = x0
-    t0 = time.perf_counter()
-    res = solver(**args)
-    stats = solver.stats()
-    if name == "highs" and not stats.get("success", False) and \
-            "infeasible" not in str(stats.get("return_status", "")).lower():
-        # HiGHS 1.13's simplex sometimes stops with status "Not Set" on these LPs; its
-        # interior-point method solves them: retry once (the time counts)
-        opts["highs"] = {**opts["highs"], "solver": "ipm"}
-        solver = ca.qpsol("rvd_qp", "highs", b.nlp(), opts)
-        res = solver(**args)
-        stats = solver.stats()
-    solve = time.perf_counter() - t0
-    w = np.asarray(res["x"]).ravel()
-    return w, stats, build, solve
+def _warm_dict(warm):
+    if isinstance(warm, ApproachResult):
+        return {"t_s": warm.t_s, "position_m": warm.position_m,
+                "velocity_m_s": warm.velocity_m_s}
+    return warm
 
 
-def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None = None,
-                  solver: str | None = None, guess: str | None = None,
-                  verify_solution: bool = True) -> ApproachResult:
-    """Build, solve and verify ``problem``; never raises on an infeasible or failed solve
-    (the result's ``status`` says so), raises :class:`InputError` on bad input."""
-    name = solver or problem.solver
-    if name not in SOLVERS:
-        raise InputError(f"solver {name!r} is not one of {list(SOLVERS)}")
-    t_start = time.perf_counter()
-    warm = None
-    if isinstance(warm_start, ApproachResult):
-        warm = {"t_s": warm_start.t_s, "position_m": warm_start.position_m,
-                "velocity_m_s": warm_start.velocity_m_s}
-    elif isinstance(warm_start, dict):
-        warm = warm_start
-    ocp = ocp_mod.build_ocp(problem, warm=warm, guess=guess, solver=name)
-    build_time = time.perf_counter() - t_start
+def _same_structure(warm, ocp) -> bool:
+    return (isinstance(warm, ApproachResult) and warm.w is not None
+            and warm.structure == ocp.structure and warm.w.size == ocp.builder.n_w
+            and warm.lam_g is not None and warm.lam_g.size == ocp.builder.n_g)
 
-    x0 = None
-    if isinstance(warm_start, ApproachResult) and warm_start.w is not None and \
-            warm_start.w.size == ocp.builder.n_w:
-        x0 = warm_start.w
-    w, stats, solver_build, solve_time = _run(ocp, name, x0)
-    build_time += solver_build
-    iterations = _iterations(stats)
 
-    # Plume impingement is range-gated: add its rows where the trajectory is inside the
-    # range, re-solve from the last point, until the set of points inside stops growing.
-    plume_rounds = 0
-    inside: set[tuple[int, int]] = set()
-    while any(c.kind == "plume-impingement" for c in problem.constraints):
-        new = _plume_points(ocp, w) - inside
-        if not new or plume_rounds >= 8:
-            break
-        inside |= new
-        t_b = time.perf_counter()
-        ocp_mod.add_plume_constraints(ocp, new)
-        build_time += time.perf_counter() - t_b
-        w, stats, solver_build, dt = _run(ocp, name, w)
-        build_time += solver_build
-        solve_time += dt
-        iterations += _iterations(stats)
-        plume_rounds += 1
+def _gate_points(ocp, ci: int, pts: list[int], w: np.ndarray) -> np.ndarray:
+    """Which of a range-gated constraint's points are within 1.05 x its range (5 % catches
+    points about to enter)."""
+    c = next(c for c in ocp.problem.constraints if c.index == ci)
+    positions = [ocp.traj.points[i].x[0:3] for i in pts]
+    values = np.asarray(ocp.builder.value(ca.horzcat(*positions), w), float).reshape(3, -1)
+    return c.inside(values.T, factor=1.05)
 
-    violations = ocp.builder.violations(w)
+
+def _result(ocp, name: str, sol, iters: int, solve_time: float, build_time: float,
+            plume_rounds: int) -> ApproachResult:
+    problem, b, traj, ctrl = ocp.problem, ocp.builder, ocp.traj, ocp.ctrl
+    w = sol.w
+    violations = b.violations(w)
     max_violation = max((v.violation for v in violations), default=0.0)
     tol_violation = 1e-6 * max(1.0, ocp.range_scale) if name != "highs" else 1e-5 * ocp.range_scale
-    status, ret = _status(name, stats, max_violation, tol_violation)
+    status, ret = _status(name, sol.stats, max_violation, tol_violation)
     worst = _worst_by_group(ocp, w) if status != "optimal" else []
     message = ("solved" if status == "optimal"
-               else _describe_failure(status, name, ret, worst, stats, problem))
+               else _describe_failure(status, name, ret, worst, sol.stats, problem))
     if plume_rounds and status == "optimal":
         message += f" (plume-impingement rows added over {plume_rounds} re-solve(s))"
 
-    traj, b, ctrl = ocp.traj, ocp.builder, ocp.ctrl
     t = np.atleast_1d(np.asarray(b.value(ca.vertcat(*traj.t), w), float)).ravel()
     X = np.asarray(b.value(ca.horzcat(*traj.X), w), float).reshape(ocp.model.nx, -1)
     A = np.asarray(b.value(ca.horzcat(*[ctrl.accel(u) for u in traj.U]), w),
@@ -389,41 +412,23 @@ def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None 
                  else np.max(a_inf))
     objective = float(b.value(sum(problem.objective_weights[k] * term[0]
                                   for k, term in ocp_mod.objective_terms(ocp).items()), w))
-
     result = ApproachResult(
         problem=problem, status=status, message=message, solver=name, return_status=ret,
         t_s=t, position_m=X[0:3].T.copy(), velocity_m_s=X[3:6].T.copy(), accel_m_s2=A,
         control_interpolation=traj.control, delta_v_m_s=dv, objective=objective,
-        iterations=iterations, solve_time_s=solve_time, build_time_s=build_time,
+        iterations=iters, solve_time_s=solve_time, build_time_s=build_time,
         max_constraint_violation=float(max_violation), burn_time_s=burn_time,
-        peak_accel_m_s2=peak, worst_violations=worst, w=w,
+        peak_accel_m_s2=peak, worst_violations=worst, w=w, lam_x=sol.lam_x, lam_g=sol.lam_g,
+        structure=ocp.structure, method=problem.horizon.method,
     )
     result.margins = constraint_margins(ocp, w)
-    if verify_solution and status == "optimal":
-        result.verification = verify(ocp.model, t, A, traj.control)
     return result
 
 
-def _iterations(stats: dict) -> int:
-    """Solver iterations: IPOPT/fatrop ``iter_count``; HiGHS simplex + IPM iterations."""
-    if stats.get("iter_count", -1) >= 0:
-        return int(stats["iter_count"])
-    return int(stats.get("simplex_iteration_count", 0)) + int(stats.get("ipm_iteration_count", 0))
-
-
-def _plume_points(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> set[tuple[int, int]]:
-    out = set()
-    positions = [pt.x[0:3] for pt in ocp.traj.points]
-    values = np.asarray(ocp.builder.value(ca.horzcat(*positions), w), float).reshape(3, -1)
-    for c in ocp.problem.constraints:
-        if c.kind != "plume-impingement":
-            continue
-        dist = np.linalg.norm(values - np.asarray(c.params["point_m"])[:, None], axis=0)
-        # a margin of 5 % of the range catches points about to enter
-        for i in np.nonzero(dist <= 1.05 * c.params["range_m"])[0]:
-            t = ocp.traj.points[i].time
-            if isinstance(t, float | int) and not ocp_mod._in_window(c.params, float(t),
-                                                                     ocp.duration_guess):
-                continue
-            out.add((c.index, int(i)))
-    return out
+def solve_problem(problem: Problem, *, warm_start: ApproachResult | dict | None = None,
+                  solver: str | None = None, guess: str | None = None,
+                  verify_solution: bool = True) -> ApproachResult:
+    """Build, solve and verify ``problem``; never raises on an infeasible or failed solve
+    (the result's ``status`` says so), raises :class:`InputError` on bad input."""
+    approach = ApproachSolver(problem, solver=solver, guess=guess, warm=warm_start)
+    return approach.solve(warm_start=warm_start, verify_solution=verify_solution)

@@ -32,53 +32,112 @@ from rvd.transcription.collocation import Interval
 from rvd.transcription.grid import TranscriptionGrid
 from rvd.transcription.trajectory import QuadratureNode
 
-__all__ = ["exact_zoh_interval", "lti_matrices", "zoh_transition"]
+__all__ = ["exact_zoh_interval", "lti_function", "lti_matrices", "zoh_transition"]
 
 
-def lti_matrices(f: ca.Function, p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(A, B, c)`` of ``f(x, u, p) = A x + B u + c`` at parameter value ``p``; InputError if
-    ``f`` is not affine in (x, u)."""
-    nx, nu = f.size1_in(0), f.size1_in(1)
+def lti_function(f: ca.Function) -> ca.Function:
+    """``rvd_lti_matrices(p) -> (A, B, c)`` of ``f(x, u, p) = A(p) x + B(p) u + c(p)``;
+    InputError if ``f`` is not affine in (x, u) for every p."""
+    nx, nu, n_p = f.size1_in(0), f.size1_in(1), f.numel_in(2)
     x = ca.SX.sym("x", nx)
     u = ca.SX.sym("u", nu)
-    xdot = f(x, u, ca.DM(p))
+    p = ca.SX.sym("p", f.sparsity_in(2))
+    xdot = f(x, u, p)
     jac_x, jac_u = ca.jacobian(xdot, x), ca.jacobian(xdot, u)
     z = ca.vertcat(x, u)
     if ca.depends_on(jac_x, z) or (nu and ca.depends_on(jac_u, z)):
         raise InputError(f"method 'exact-zoh' needs dynamics linear in the state and control; "
                          f"{f.name()!r} is not")
-    fun = ca.Function("lti", [x, u], [jac_x, jac_u, xdot])
-    A, B, c = (np.asarray(v, float) for v in fun(np.zeros(nx), np.zeros(nu)))
+    c = ca.substitute(xdot, z, ca.DM.zeros(nx + nu))
+    return ca.Function("rvd_lti_matrices", [p], [jac_x, jac_u, c], ["p"], ["A", "B", "c"]) \
+        if n_p else ca.Function("rvd_lti_matrices", [p], [jac_x, jac_u, c])
+
+
+def lti_matrices(f: ca.Function, p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, B, c)`` of ``f(x, u, p) = A x + B u + c`` at the numeric parameter value ``p``."""
+    nx, nu = f.size1_in(0), f.size1_in(1)
+    A, B, c = (np.asarray(v, float) for v in lti_function(f)(ca.DM(p)))
     return A, B.reshape(nx, nu), c.reshape(nx)
 
 
-def zoh_transition(A: np.ndarray, B: np.ndarray, c: np.ndarray, h: float):
-    """``(Phi, Gamma, Psi c)`` of one exact ZOH step of length ``h``."""
+def zoh_transition(A: np.ndarray, B: np.ndarray, c: np.ndarray | None, h: float):
+    """``(Phi, Gamma, Psi c)`` of one exact ZOH step of length ``h`` (Van Loan: one matrix
+    exponential of the augmented matrix); ``c = None`` means no affine term."""
     from scipy.linalg import expm
 
+    A, B = np.asarray(A, float), np.asarray(B, float)
     nx, nu = B.shape
+    if A.shape != (nx, nx):
+        raise InputError(f"A must be {nx}x{nx} (B is {nx}x{nu}), got {A.shape}")
+    if not (np.isfinite(h) and h > 0):
+        raise InputError(f"step h must be finite and positive, got {h}")
     M = np.zeros((nx + nu + 1, nx + nu + 1))
-    M[:nx, :nx], M[:nx, nx:nx + nu], M[:nx, -1] = A, B, c
+    M[:nx, :nx], M[:nx, nx:nx + nu] = A, B
+    if c is not None:
+        M[:nx, -1] = c
     E = expm(M * h)
     return E[:nx, :nx], E[:nx, nx:nx + nu], E[:nx, -1]
 
 
+def _is_numeric(value) -> bool:
+    if isinstance(value, float | int):
+        return True
+    if isinstance(value, ca.DM) or isinstance(value, np.ndarray):
+        return True
+    return bool(value.is_constant()) if hasattr(value, "is_constant") else False
+
+
 def exact_zoh_interval(grid: TranscriptionGrid, k: int) -> Interval:
-    r"""Interval ``k`` by the exact ZOH transition; its end state is tied to :math:`x_{k+1}`."""
+    r"""Interval ``k`` by the exact ZOH transition; its end state is tied to :math:`x_{k+1}`.
+
+    With a numeric step and parameters the transition matrices are constants; when the step
+    (a horizon-length parameter) or the dynamics' parameters (the mean motion) are NLP
+    parameters, :math:`\Phi, \Gamma, \Psi c` are *derived* NLP parameters, recomputed from
+    them before every solve (one matrix exponential per solve, not a rebuild)."""
     if grid.control_kind != "zoh":
         raise InputError("method 'exact-zoh' needs control = 'zoh'")
     if callable(grid.p):
         raise InputError("method 'exact-zoh' needs time-invariant dynamics (constant "
                          "parameters); this model's parameters vary with time")
-    h = grid.h(k)
-    if not isinstance(h, float | int):
+    if grid._T_stage is not None or (not _is_numeric(grid.T) and not grid.builder_is_parameter(
+            grid.T)):
         raise InputError("method 'exact-zoh' needs a fixed final time")
+    h = grid.h(k)
     cache = grid.__dict__.setdefault("_exact_zoh_cache", {})
     if "lti" not in cache:
-        cache["lti"] = lti_matrices(grid.f, grid.p)
-    key = round(float(h), 12)
+        cache["lti"] = lti_function(grid.f)
+    nx, nu = grid.nx, grid.nu
+    numeric = _is_numeric(h) and _is_numeric(grid.p)
+    key = round(float(h), 12) if numeric else "parametric"
     if key not in cache:
-        cache[key] = tuple(ca.DM(m) for m in zoh_transition(*cache["lti"], float(h)))
+        lti = cache["lti"]
+
+        memo: dict = {}
+
+        def transition(p_value, h_value):
+            key = (tuple(np.asarray(p_value, float).ravel()), float(h_value))
+            if key not in memo:
+                A, B, c = (np.asarray(v, float) for v in lti(ca.DM(np.asarray(p_value,
+                                                                                float))))
+                memo.clear()
+                memo[key] = zoh_transition(A, B.reshape(nx, nu), c.reshape(nx), key[1])
+            return memo[key]
+
+        if numeric:
+            cache[key] = tuple(ca.DM(m) for m in transition(grid.p, h))
+        else:
+            def derive(value_of, part):
+                Phi, Gamma, psi = transition(value_of(grid.p), value_of(h)[0])
+                return (Phi, Gamma, psi)[part].ravel(order="F")
+
+            b = grid.builder
+            name = grid._name("zoh")
+            Phi = b.parameter(f"{name}.Phi", nx * nx, derive=lambda v: derive(v, 0))
+            Gamma = b.parameter(f"{name}.Gamma", max(nx * nu, 1),
+                                derive=lambda v: derive(v, 1) if nu else np.zeros(1))
+            psi = b.parameter(f"{name}.psi", nx, derive=lambda v: derive(v, 2))
+            cache[key] = (ca.reshape(Phi, nx, nx),
+                          ca.reshape(Gamma[: nx * nu], nx, nu) if nu else None, psi)
     Phi, Gamma, offset = cache[key]
     x0, u0 = grid.X[k], grid.control(k, 0.0)
     x_end = Phi @ x0 + (Gamma @ u0 if grid.nu else 0) + offset

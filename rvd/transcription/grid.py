@@ -140,7 +140,7 @@ class TranscriptionGrid:
             if n_p != 0:
                 raise InputError(f"dynamics {f.name()!r} takes {n_p} parameters; pass p")
             p = ca.DM.zeros(f.sparsity_in(2))
-        if callable(p) and not isinstance(T, numbers.Real):
+        if callable(p) and isinstance(T, FreeTime):
             raise InputError("time-varying parameters p(t) need a fixed final time T")
         self.p = p
 
@@ -164,6 +164,11 @@ class TranscriptionGrid:
         if self._T_num is None and needs_time:
             raise InputError("T is an expression: pass T_guess to evaluate guess/bound callables")
 
+        #: (name, "x" | "u", grid position k + tau) of every state/control variable, so that a
+        #: built NLP can take new guesses and bounds (:meth:`set_guess`, :meth:`set_bounds`)
+        self.declared: list[tuple[str, str, float]] = []
+        self._boundary = {"x_initial": x_initial, "x_final": x_final}
+
         # ---- node states x_0..x_N (stage k), node controls (linear), free time copies
         self._x_final_rows = None
         if layout == "condensed":
@@ -174,11 +179,19 @@ class TranscriptionGrid:
             if any(v is not None for v in (x_lb, x_ub)):
                 raise InputError("layout 'condensed' has no state variables to bound: use path "
                                  "constraints on the trajectory points")
-            if control != "zoh" or not isinstance(T, numbers.Real):
+            if control != "zoh" or isinstance(T, FreeTime):
                 raise InputError("method 'exact-zoh' (layout 'condensed') needs zoh controls "
                                  "and a fixed T")
-            self.X = [ca.DM(x_init)] + [None] * self.N
+            # x_0 and the fixed components of x_N are NLP parameters (a built NLP is re-solved
+            # from other boundary states by setting them)
+            self.X = [builder.parameter(self._name("x_initial"), self.nx, value=x_init)]
+            self.X += [None] * self.N
             self._x_final_rows = None if x_final is None else np.asarray(x_final, float).ravel()
+            self._x_final_par = None
+            if self._x_final_rows is not None and np.any(~np.isnan(self._x_final_rows)):
+                self._x_final_par = builder.parameter(
+                    self._name("x_final"), self.nx,
+                    value=np.nan_to_num(self._x_final_rows, nan=0.0))
             x_initial = x_final = None  # handled here, not by variable bounds
         else:
             self.X = [self.state_variable(f"x[{k}]", k, float(k)) for k in range(self.N + 1)]
@@ -214,6 +227,12 @@ class TranscriptionGrid:
             self.U_zoh = [self.control_variable(f"u[{k}]", k, k + 0.5) for k in range(N)]
         self._u_end: dict[int, object] = {}
 
+        if layout != "condensed":
+            self._apply_boundary(x_initial, x_final)
+
+    # ------------------------------------------------------------------ re-use of a built NLP
+
+    def _apply_boundary(self, x_initial, x_final) -> None:
         for which, values, k in (("x_initial", x_initial, 0), ("x_final", x_final, self.N)):
             if values is None:
                 continue
@@ -223,9 +242,58 @@ class TranscriptionGrid:
             name = self._name(f"x[{k}]")
             var_lb = np.where(np.isnan(fixed), self._x_lb(self.numeric_time(k, 0.0)), fixed)
             var_ub = np.where(np.isnan(fixed), self._x_ub(self.numeric_time(k, 0.0)), fixed)
-            builder.set_bounds(name, lb=var_lb, ub=var_ub)
+            self.builder.set_bounds(name, lb=var_lb, ub=var_ub)
             guess = self._x_guess(self.numeric_time(k, 0.0))
-            builder.set_init(name, np.where(np.isnan(fixed), guess, fixed))
+            self.builder.set_init(name, np.where(np.isnan(fixed), guess, fixed))
+
+    def set_boundary(self, x_initial=None, x_final=None) -> None:
+        """New initial / final states (``nan`` leaves a component free, as at the build; the
+        same components must be fixed): bounds of x_0 / x_N, or the condensed layout's
+        parameters."""
+        if self.layout == "condensed":
+            if x_initial is not None:
+                self.builder.set_parameter(self._name("x_initial"), x_initial)
+            if x_final is not None and self._x_final_par is not None:
+                xf = np.asarray(x_final, float).ravel()
+                if not np.array_equal(np.isnan(xf), np.isnan(self._x_final_rows)):
+                    raise InputError("x_final must fix the same components as at the build")
+                self.builder.set_parameter(self._name("x_final"), np.nan_to_num(xf, nan=0.0))
+            return
+        for which, values in (("x_initial", x_initial), ("x_final", x_final)):
+            if values is not None and self._boundary[which] is not None:
+                old = np.isnan(np.asarray(self._boundary[which], float).ravel())
+                if not np.array_equal(old, np.isnan(np.asarray(values, float).ravel())):
+                    raise InputError(f"{which} must fix the same components as at the build")
+        self._boundary = {"x_initial": self._boundary["x_initial"] if x_initial is None
+                          else x_initial,
+                          "x_final": self._boundary["x_final"] if x_final is None else x_final}
+        self._apply_boundary(x_initial, x_final)
+
+    def set_guess(self, x_guess=None, u_guess=None, T_num: float | None = None) -> None:
+        """New initial guesses (arrays or callables of time, as for the build) for every
+        state and control variable; ``T_num``: the horizon the callables are evaluated on."""
+        if T_num is not None:
+            self._T_num = float(T_num)
+        if x_guess is not None:
+            self._x_guess = _profile(x_guess, self.nx, 0.0, "x_guess")
+        if u_guess is not None:
+            self._u_guess = _profile(u_guess, self.nu, 0.0, "u_guess")
+        for name, kind, k_tau in self.declared:
+            t = self.t0 + k_tau * self._T_num / self.N if self._T_num is not None else math.nan
+            self.builder.set_init(name, (self._x_guess if kind == "x" else self._u_guess)(t))
+        self._apply_boundary(self._boundary["x_initial"], self._boundary["x_final"])
+
+    def set_control_bounds(self, u_lb=None, u_ub=None) -> None:
+        """New bounds on every control variable (arrays or callables of time)."""
+        if u_lb is not None:
+            self._u_lb = _profile(u_lb, self.nu, -math.inf, "u_lb")
+        if u_ub is not None:
+            self._u_ub = _profile(u_ub, self.nu, math.inf, "u_ub")
+        for name, kind, k_tau in self.declared:
+            if kind == "u":
+                t = self.t0 + k_tau * self._T_num / self.N if self._T_num is not None else \
+                    math.nan
+                self.builder.set_bounds(name, lb=self._u_lb(t), ub=self._u_ub(t))
 
     # ------------------------------------------------------------------ names and time
 
@@ -256,6 +324,7 @@ class TranscriptionGrid:
     def state_variable(self, name: str, stage: int, k_tau: float):
         """A state-sized variable at grid position ``k_tau`` = k + tau, with x bounds/guess."""
         t = self.t0 + k_tau * self._T_num / self.N if self._T_num is not None else math.nan
+        self.declared.append((self._name(name), "x", float(k_tau)))
         return self.builder.variable(
             self._name(name),
             self.nx,
@@ -269,6 +338,7 @@ class TranscriptionGrid:
     def control_variable(self, name: str, stage: int, k_tau: float):
         """A control-sized variable at grid position ``k_tau``, with u bounds/guess."""
         t = self.t0 + k_tau * self._T_num / self.N if self._T_num is not None else math.nan
+        self.declared.append((self._name(name), "u", float(k_tau)))
         return self.builder.variable(
             self._name(name),
             self.nu,
@@ -315,14 +385,47 @@ class TranscriptionGrid:
         """The dynamics :math:`f(x, u, p)` (first output of ``f``) at physical time ``t``.
 
         With time-varying parameters (``p`` a callable of time, fixed ``T`` only) the
-        parameters are the numbers ``p(t)``: known functions of time such as the reference
-        orbit's LVLH rate and gravity gradient enter the NLP as constants.
+        parameters are ``p(t)`` at the point's time (evaluated at the nominal horizon when
+        ``T`` is a parameter): known functions of time such as the reference orbit's LVLH rate
+        and gravity gradient enter the NLP as constants, or as NLP parameters when ``p(t)``
+        returns symbols (the OCP then sets their values for every solve).
         """
         if callable(self.p):
             if t is None:
                 raise InputError("time-varying parameters need the time of each point")
-            return self.f.call([x, u, ca.DM(self.p(float(t)))])[0]
+            value = self.p(self._numeric(t))
+            if not isinstance(value, ca.SX | ca.MX):
+                value = ca.DM(value)
+            return self.f.call([x, u, value])[0]
         return self.f.call([x, u, self.p])[0]
+
+    def builder_is_parameter(self, expr) -> bool:
+        """Is ``expr`` an expression of NLP parameters only (no decision variables)?"""
+        if isinstance(expr, numbers.Real):
+            return True
+        syms = [prm.sym for prm in self.builder._parameters.values()]
+        return bool(syms) and not ca.depends_on(
+            ca.vertcat(expr), ca.vertcat(*[v.w for v in self.builder._variables])) \
+            if self.builder._variables else True
+
+    def _numeric_or_nan(self, t) -> float:
+        """:meth:`_numeric`, or nan where the time is a decision variable (free time)."""
+        try:
+            return self._numeric(t)
+        except (InputError, RuntimeError):
+            return math.nan
+
+    def _numeric(self, t) -> float:
+        """A point's time as a number: itself, or evaluated with the nominal horizon."""
+        if isinstance(t, numbers.Real):
+            return float(t)
+        if isinstance(t, ca.DM):
+            return float(t)
+        if self._T_num is None or isinstance(self.T, numbers.Real) or self.T is None:
+            raise InputError("time-varying parameters need a numeric time at each point")
+        value = ca.evalf(ca.substitute(ca.vertcat(t), ca.vertcat(self.T),
+                                       ca.vertcat(self._T_num)))
+        return float(value)
 
     # ------------------------------------------------------------------ continuity
 
@@ -339,7 +442,8 @@ class TranscriptionGrid:
             if k == self.N - 1 and self._x_final_rows is not None:
                 keep = np.nonzero(~np.isnan(self._x_final_rows))[0]
                 if keep.size:
-                    rows = ca.vertcat(*[x_end[int(i)] - self._x_final_rows[i] for i in keep])
+                    rows = ca.vertcat(*[x_end[int(i)] - self._x_final_par[int(i)]
+                                        for i in keep])
                     b.constraint(rows, group="final-state", stage=k, time=t_next,
                                  scale=self.x_scale[keep])
             return

@@ -44,7 +44,7 @@ units.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
 import casadi as ca
@@ -104,13 +104,16 @@ class RowInfo(NamedTuple):
 
 @dataclass(frozen=True)
 class NLPSolution:
-    """What :meth:`NLPBuilder.solve` returns: scaled optimum ``w`` and solver facts."""
+    """What a solve returns: scaled optimum ``w``, multipliers and solver facts."""
 
     w: np.ndarray
     f: float
     success: bool
     return_status: str
     stats: dict
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+    p: np.ndarray | None = None
 
 
 class NLPSolveError(SolveError):
@@ -147,6 +150,14 @@ class _Constraint:
     order: int
     continuity: bool
     target: str | None = None  # continuity rows: the variable of stage + 1 they close into
+
+
+@dataclass
+class _Parameter:
+    name: str
+    sym: Any
+    value: np.ndarray
+    derive: Any = None
 
 
 _VALUE_CACHE_SIZE = 1024
@@ -195,6 +206,9 @@ class NLPBuilder:
         self._by_name: dict[str, _Variable] = {}
         self._constraints: list[_Constraint] = []
         self._objective = sym(0)
+        self._parameters: dict[str, _Parameter] = {}
+        self._p_version = 0  # bumped when a plain parameter value changes
+        self._derived_at = -1
         self._n_continuity = 0
         self._version = 0  # bumped on every structural change; invalidates caches
         self._assembled: tuple[int, dict] | None = None
@@ -243,13 +257,67 @@ class NLPBuilder:
         self._version += 1
         return z
 
-    def decision(self, name: str):
-        """The scaled decision symbol ``w`` of variable ``name`` (physical = scale * w)."""
-        return self._var(name).w
+    def parameter(self, name: str, n: int = 1, *, value=0.0, derive=None):
+        r"""Declare an NLP parameter (physical units, not scaled); return its symbol.
 
-    def scale_of(self, name: str) -> np.ndarray:
-        """The scale vector of variable ``name``."""
-        return self._var(name).scale.copy()
+        Parameters are what changes between solves of one built structure (boundary states,
+        horizon length, thrust limit, reference-orbit data, corridor geometry): the solver is
+        built once and called with new values (:meth:`set_parameter`).
+
+        Args:
+            name: unique, human-readable name (``"duration_s"``, ``"constraint[0].apex_m"``).
+            n: number of components.
+            value: initial value (scalar or ``n`` values).
+            derive: optional ``derive(value_of) -> array`` computing this parameter from the
+                others at every :meth:`parameter_values` call (``value_of(expr)`` evaluates an
+                expression of the plain parameters), e.g. the exact-ZOH transition matrices of
+                the horizon length and the mean motion. A derived parameter is not set by hand.
+        """
+        if name in self._parameters:
+            raise InputError(f"parameter name {name!r} is already declared")
+        if int(n) != n or n < 1:
+            raise InputError(f"parameter {name!r}: n must be a positive integer, got {n!r}")
+        sym = self.sym.sym(name, int(n))
+        self._parameters[name] = _Parameter(name, sym, _column(value, int(n), f"parameter "
+                                                                                f"{name!r}"),
+                                            derive)
+        self._version += 1
+        return sym
+
+    def set_parameter(self, name: str, value) -> None:
+        """Set the value of parameter ``name`` (physical units)."""
+        prm = self._parameters.get(name)
+        if prm is None:
+            raise InputError(f"no parameter named {name!r}")
+        if prm.derive is not None:
+            raise InputError(f"parameter {name!r} is derived from others; set those instead")
+        value = _column(value, prm.value.size, f"parameter {name!r}")
+        if not np.all(np.isfinite(value)):
+            raise InputError(f"parameter {name!r} must be finite, got {value}")
+        prm.value = value
+        self._p_version += 1
+
+    def has_parameter(self, name: str) -> bool:
+        return name in self._parameters
+
+    def parameter_value(self, name: str) -> np.ndarray:
+        """Current value of parameter ``name`` (derived ones computed now)."""
+        values = self._parameter_dict()
+        if name not in values:
+            raise InputError(f"no parameter named {name!r}")
+        return values[name].copy()
+
+    def parameter_values(self) -> np.ndarray:
+        """All parameter values in the order of :meth:`nlp`'s ``p`` (derived ones computed)."""
+        values = self._parameter_dict()
+        if not values:
+            return np.zeros(0)
+        return np.concatenate([values[name] for name in self._parameters])
+
+    @property
+    def n_p(self) -> int:
+        """Number of scalar parameters."""
+        return sum(prm.value.size for prm in self._parameters.values())
 
     def set_bounds(self, name: str, *, lb=None, ub=None) -> None:
         """Replace the physical bounds of variable ``name`` (``None`` keeps the current one)."""
@@ -370,9 +438,10 @@ class NLPBuilder:
     # ------------------------------------------------------------------ assembly
 
     def nlp(self) -> dict:
-        """``dict(x=w, f=objective, g=rows)`` for ``casadi.nlpsol``, in stage order."""
+        """``dict(x=w, p=parameters, f=objective, g=rows)`` for ``casadi.nlpsol``, in stage
+        order."""
         asm = self._assembly()
-        return {"x": asm["x"], "f": self._objective, "g": asm["g"]}
+        return {"x": asm["x"], "p": asm["p"], "f": self._objective, "g": asm["g"]}
 
     def bounds(self) -> NLPBounds:
         """Scaled ``lbx, ubx, lbg, ubg, x0`` in the order of :meth:`nlp`."""
@@ -421,11 +490,12 @@ class NLPBuilder:
         asm = self._assembly()
         return {v.name: z[sl] for v, sl in zip(asm["variables"], asm["slices"], strict=True)}
 
-    def value(self, expr, w):
+    def value(self, expr, w, p=None):
         """Evaluate physical expression(s) of the builder's variables at the scaled point ``w``.
 
         Returns a float for a scalar, a 1-D array for a column, else a 2-D array; a list or
         tuple of expressions gives a list of those (one Function call for all of them).
+        Parameters take their current values unless ``p`` (all of them, in order) is given.
 
         The evaluating Function is built once per expression object and cached (the cache
         keeps the expression alive, so its identity stays unique; at most
@@ -440,13 +510,14 @@ class NLPBuilder:
         hit = self._value_cache.get(key)
         if hit is None or hit[2] != self._version:
             outputs = [self.sym(e) if isinstance(e, (int, float)) else e for e in exprs]
-            fn = ca.Function("rvd_nlp_value", [asm["x"]], outputs)
+            fn = ca.Function("rvd_nlp_value", [asm["x"], asm["p"]], outputs)
             hit = (expr, fn, self._version)
             self._value_cache.pop(key, None)
             self._value_cache[key] = hit
             while len(self._value_cache) > _VALUE_CACHE_SIZE:
                 self._value_cache.pop(next(iter(self._value_cache)))
-        results = hit[1].call([ca.DM(np.asarray(w, dtype=float).ravel())])
+        p_val = self.parameter_values() if p is None else np.asarray(p, float).ravel()
+        results = hit[1].call([ca.DM(np.asarray(w, dtype=float).ravel()), ca.DM(p_val)])
         values = [_as_numpy(r) for r in results]
         return values if many else values[0]
 
@@ -455,7 +526,8 @@ class NLPBuilder:
     def violations(self, w, *, tol: float = 0.0) -> list[Violation]:
         """Rows violated by more than ``tol`` (physical units), worst first."""
         asm = self._assembly()
-        g_val, t_val = asm["eval_gt"](np.asarray(w, dtype=float).ravel())
+        g_val, t_val = asm["eval_gt"](np.asarray(w, dtype=float).ravel(),
+                                      self.parameter_values())
         g_val = np.asarray(g_val).ravel()
         t_val = np.asarray(t_val).ravel()
         b = self.bounds()
@@ -540,55 +612,60 @@ class NLPBuilder:
 
     # ------------------------------------------------------------------ solving
 
-    def nlpsol(self, plugin: str = "ipopt", opts: dict | None = None, *, name="rvd_nlp"):
-        """``casadi.nlpsol`` of :meth:`nlp`; for ``"fatrop"`` adds structure detection.
+    def solver(self, spec=None):
+        """Build a solver of this NLP once (:class:`rvd.transcription.solvers.BuiltSolver`);
+        ``spec`` is a solver object (``Ipopt()``, ``Fatrop()``, ``Highs()``) or its name."""
+        from rvd.transcription.solvers import BuiltSolver, solver_spec
 
-        For fatrop the options ``structure_detection="auto"``, ``equality`` (from
-        :meth:`equality`) and ``expand=True`` are set unless given.
-        """
-        opts = dict(opts or {})
-        if plugin == "fatrop":
-            opts.setdefault("structure_detection", "auto")
-            opts.setdefault("equality", self.equality())
-            opts.setdefault("expand", True)
-        return ca.nlpsol(name, plugin, self.nlp(), opts)
+        return BuiltSolver(self, solver_spec(spec))
 
-    def solve(
-        self,
-        plugin: str = "ipopt",
-        opts: dict | None = None,
-        *,
-        x0=None,
-        require_success: bool = True,
-    ) -> NLPSolution:
-        """Build and call :meth:`nlpsol` from :meth:`bounds` (or the scaled guess ``x0``).
+    def solve(self, plugin="ipopt", opts: dict | None = None, *, x0=None,
+              require_success: bool = True) -> NLPSolution:
+        """Build a solver (``plugin``: a name or solver object; ``opts``: extra CasADi
+        options) and solve from :meth:`bounds` (or the scaled guess ``x0``).
 
         Raises:
             NLPSolveError: the solver reports failure and ``require_success``; the message
                 carries :meth:`format_worst` of the last iterate.
         """
-        solver = self.nlpsol(plugin, opts)
-        args = self.bounds()._asdict()
-        if x0 is not None:
-            args["x0"] = np.asarray(x0, dtype=float).ravel()
-        res = solver(**args)
-        stats = solver.stats()
-        sol = NLPSolution(
-            w=np.asarray(res["x"]).ravel(),
-            f=float(res["f"]),
-            success=bool(stats.get("success", False)),
-            return_status=str(stats.get("return_status", "")),
-            stats=stats,
-        )
+        from rvd.transcription.solvers import solver_spec
+
+        spec = solver_spec(plugin)
+        if opts is not None:  # exactly these CasADi options (and what the structure needs)
+            spec = replace(spec.with_casadi_options(opts), defaults=False)
+        sol = self.solver(spec).solve(x0=x0)
         if require_success and not sol.success:
             raise NLPSolveError(
-                f"{plugin} did not converge ({sol.return_status}); worst constraint rows:\n"
+                f"{spec.name} did not converge ({sol.return_status}); worst constraint rows:\n"
                 + self.format_worst(sol.w),
                 sol,
             )
         return sol
 
     # ------------------------------------------------------------------ internals
+
+    def _parameter_dict(self) -> dict[str, np.ndarray]:
+        values = {n: prm.value for n, prm in self._parameters.items() if prm.derive is None}
+        derived = [prm for prm in self._parameters.values() if prm.derive is not None]
+        if derived and self._derived_at == (self._p_version, self._version):
+            values.update({prm.name: prm.value for prm in derived})
+        elif derived:
+            plain = [prm for prm in self._parameters.values() if prm.derive is None]
+            syms = ca.vertcat(*[prm.sym for prm in plain]) if plain else self.sym(0, 1)
+            vals = ca.DM(np.concatenate([prm.value for prm in plain]) if plain else np.zeros(0))
+
+            def value_of(expr):
+                if isinstance(expr, (int, float)):
+                    return np.array([float(expr)])
+                out = ca.Function("rvd_parameter_value", [syms], [expr])(vals)
+                return np.asarray(out, float).ravel(order="F")
+
+            for prm in derived:
+                prm.value = _column(prm.derive(value_of), prm.value.size,
+                                    f"derived parameter {prm.name!r}")
+                values[prm.name] = prm.value
+            self._derived_at = (self._p_version, self._version)
+        return values
 
     def _var(self, name: str) -> _Variable:
         try:
@@ -633,6 +710,8 @@ class NLPBuilder:
             row_cont += [c.continuity] * m
             t = math.nan if c.time is None else c.time
             times += [t] * m
+        params = list(self._parameters.values())
+        p = ca.vertcat(*[prm.sym for prm in params]) if params else self.sym(0, 1)
         t_expr = ca.vertcat(*[self.sym(t) if isinstance(t, (int, float)) else t for t in times])
         if not times:
             t_expr = self.sym(0, 1)
@@ -654,7 +733,8 @@ class NLPBuilder:
             "row_index": np.asarray(row_index, dtype=int),
             "row_continuity": np.asarray(row_cont, dtype=bool),
             "groups": list(dict.fromkeys(row_group)),
-            "eval_gt": ca.Function("rvd_nlp_rows", [x], [g, t_expr]),
+            "p": p,
+            "eval_gt": ca.Function("rvd_nlp_rows", [x, p], [g, t_expr]),
         }
         self._assembled = (self._version, asm)
         return asm

@@ -10,7 +10,7 @@ constraints without knowing which scheme produced them.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -116,6 +116,9 @@ class Trajectory:
     degree: int | None = None
     integrator: str | None = None
     n_substeps: int = 1
+    #: the grid that declared the variables (re-sets boundary states, guesses and bounds of
+    #: a built NLP)
+    grid: Any = field(default=None, repr=False, compare=False)
 
     def quadrature(self, running_cost: Callable[[Any, Any], Any]):
         r"""The scheme's quadrature of :math:`\int_{t_0}^{t_0+T} l(x, u)\, dt`.
@@ -135,11 +138,3 @@ class Trajectory:
         for term in terms[1:]:
             total = total + term
         return total
-
-    def stage_quadrature(self, running_cost: Callable[[Any, Any], Any]) -> dict[int, Any]:
-        """:meth:`quadrature` split by stage: ``{stage: sum of that stage's terms}``."""
-        out: dict[int, Any] = {}
-        for q in self.quadrature_nodes:
-            term = q.weight * running_cost(q.x, q.u)
-            out[q.stage] = term if q.stage not in out else out[q.stage] + term
-        return out

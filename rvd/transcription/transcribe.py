@@ -191,4 +191,5 @@ def transcribe(
         degree=int(degree) if method == "radau" else None,
         integrator=integrator if method == "multiple-shooting" else None,
         n_substeps=int(n_substeps) if method == "multiple-shooting" else 1,
+        grid=grid,
     )

@@ -1,0 +1,235 @@
+r"""Solvers as objects with their own options, and the one place that constructs them.
+
+A solver object (:class:`Ipopt`, :class:`Fatrop`, :class:`Highs`) says *how* to solve; a
+:class:`BuiltSolver` is one such solver constructed once for one
+:class:`~rvd.transcription.nlp.NLPBuilder` structure and then called many times with new
+parameter values, bounds and initial points (rockit's ``to_function``, acados'
+``AcadosOcpSolver`` play this role).
+
+Warm starts (:meth:`BuiltSolver.solve` with ``lam_x0``/``lam_g0``): IPOPT is started from the
+previous primal-dual point with a small barrier parameter (``warm_start_init_point``,
+``mu_init`` :math:`10^{-6}` by default, bound pushes :math:`10^{-9}`), so that a neighbouring
+solution costs a fraction of a cold start's iterations. IPOPT reads its options when it is
+constructed, so the warm-start instance is a second solver built on first use. HiGHS (an
+LP/QP solver) and fatrop take the primal point only.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any, ClassVar
+
+import casadi as ca
+import numpy as np
+
+from rvd.errors import InputError
+
+__all__ = ["SOLVER_TYPES", "BuiltSolver", "Fatrop", "Highs", "Ipopt", "SolverSpec",
+           "solver_spec"]
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    """Options common to every solver; ``casadi_options`` are passed on unchanged."""
+
+    max_iter: int = 3000
+    tol: float = 1e-8
+    print_level: int = 0
+    casadi_options: Mapping[str, Any] = field(default_factory=dict)
+    #: False: pass ``casadi_options`` alone (plus what the structure needs, e.g. fatrop's
+    #: structure detection), without rvd's tuned defaults
+    defaults: bool = True
+
+    name: ClassVar[str] = ""
+    #: solves only problems with linear constraints and a quadratic objective
+    needs_qp: ClassVar[bool] = False
+
+    def with_casadi_options(self, opts: Mapping[str, Any]) -> SolverSpec:
+        return replace(self, casadi_options={**self.casadi_options, **dict(opts)})
+
+    def options(self, builder, warm: bool) -> dict[str, Any]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def construct(self, builder, opts: dict[str, Any]):
+        return ca.nlpsol(f"rvd_{self.name}", self.name, builder.nlp(), opts)
+
+    def _merge(self, opts: dict[str, Any], required: Mapping[str, Any] | None = None
+               ) -> dict[str, Any]:
+        if not self.defaults:
+            opts = dict(required or {})
+        for key, value in self.casadi_options.items():
+            if "." in key:  # "ipopt.print_level" style
+                head, tail = key.split(".", 1)
+                opts.setdefault(head, {})[tail] = value
+            else:
+                opts[key] = value
+        return opts
+
+
+@dataclass(frozen=True)
+class Ipopt(SolverSpec):
+    """IPOPT (interior point), the default for non-convex and nonlinear problems.
+
+    ``bound_relax_factor = 0``: the default 1e-8 relaxation lets bounded slacks undercut the
+    true fuel. ``mu_strategy = "monotone"``: steadier on these problems than adaptive.
+    """
+
+    bound_relax_factor: float = 0.0
+    mu_strategy: str = "monotone"
+    warm_mu_init: float = 1e-6
+    warm_bound_push: float = 1e-9
+
+    name: ClassVar[str] = "ipopt"
+
+    def options(self, builder, warm: bool) -> dict[str, Any]:
+        ipopt = {"print_level": self.print_level, "sb": "yes", "max_iter": self.max_iter,
+                 "tol": self.tol, "bound_relax_factor": self.bound_relax_factor,
+                 "mu_strategy": self.mu_strategy}
+        if warm:
+            push = self.warm_bound_push
+            ipopt.update({"warm_start_init_point": "yes", "mu_init": self.warm_mu_init,
+                          "warm_start_bound_push": push, "warm_start_bound_frac": push,
+                          "warm_start_slack_bound_push": push,
+                          "warm_start_slack_bound_frac": push,
+                          "warm_start_mult_bound_push": push})
+        return self._merge({"ipopt": ipopt, "print_time": False, "error_on_fail": False})
+
+
+@dataclass(frozen=True)
+class Fatrop(SolverSpec):
+    """fatrop: an interior-point method exploiting the stage structure (the builder emits
+    variables and rows in stage order; see :mod:`rvd.transcription.nlp`)."""
+
+    name: ClassVar[str] = "fatrop"
+
+    def options(self, builder, warm: bool) -> dict[str, Any]:
+        fatrop = {"print_level": self.print_level, "max_iter": self.max_iter, "tol": self.tol}
+        required = {"structure_detection": "auto", "equality": builder.equality(),
+                    "expand": True}
+        return self._merge({"fatrop": fatrop, "print_time": False, "error_on_fail": False,
+                            **required}, required)
+
+
+@dataclass(frozen=True)
+class Highs(SolverSpec):
+    """HiGHS for problems that transcribe to an LP or QP (``casadi.qpsol``)."""
+
+    name: ClassVar[str] = "highs"
+    needs_qp: ClassVar[bool] = True
+    algorithm: str | None = None  # None: HiGHS' choice; "ipm", "simplex"
+
+    def options(self, builder, warm: bool) -> dict[str, Any]:
+        highs: dict[str, Any] = {"output_flag": bool(self.print_level)}
+        if self.algorithm:
+            highs["solver"] = self.algorithm
+        return self._merge({"print_time": False, "error_on_fail": False, "highs": highs})
+
+    def construct(self, builder, opts: dict[str, Any]):
+        return ca.qpsol("rvd_qp", "highs", builder.nlp(), opts)
+
+
+#: name -> solver class: the one enumeration of solvers
+SOLVER_TYPES: dict[str, type[SolverSpec]] = {cls.name: cls for cls in (Ipopt, Fatrop, Highs)}
+
+
+def solver_spec(spec=None) -> SolverSpec:
+    """A solver object from an object, a name or ``None`` (IPOPT)."""
+    if spec is None:
+        return Ipopt()
+    if isinstance(spec, SolverSpec):
+        return spec
+    if isinstance(spec, str) and spec in SOLVER_TYPES:
+        return SOLVER_TYPES[spec]()
+    raise InputError(f"solver {spec!r} is not one of {list(SOLVER_TYPES)}")
+
+
+def is_qp(builder) -> bool:
+    """Linear constraints and a quadratic objective in the decision variables."""
+    nlp = builder.nlp()
+    x = nlp["x"]
+    return bool(ca.is_linear(nlp["g"], x) and ca.is_quadratic(nlp["f"], x))
+
+
+def iterations(stats: dict) -> int:
+    """Solver iterations: IPOPT/fatrop ``iter_count``; HiGHS simplex + IPM iterations."""
+    if stats.get("iter_count", -1) >= 0:
+        return int(stats["iter_count"])
+    return int(stats.get("simplex_iteration_count", 0)) + int(stats.get("ipm_iteration_count", 0))
+
+
+class BuiltSolver:
+    """One solver constructed for one builder structure; call :meth:`solve` many times.
+
+    ``build_time_s`` is the construction time so far (the warm-start instance and a HiGHS
+    fallback count when they are built).
+    """
+
+    def __init__(self, builder, spec: SolverSpec):
+        self.builder = builder
+        self.spec = spec
+        self._version = builder._version
+        self.build_time_s = 0.0
+        if spec.needs_qp and not is_qp(builder):
+            raise InputError(f"solver.name = {spec.name!r} needs a problem that transcribes to "
+                             "an LP or QP (linear dynamics 'cw', fuel-l1 or energy objective, no "
+                             "corridor constraints); use 'ipopt'")
+        self._instances: dict[str, Any] = {}
+        self._get("cold")
+
+    def _get(self, kind: str):
+        if kind not in self._instances:
+            t0 = time.perf_counter()
+            spec = self.spec
+            if kind == "ipm":
+                spec = replace(spec, algorithm="ipm")
+            self._instances[kind] = spec.construct(self.builder,
+                                                   spec.options(self.builder, kind == "warm"))
+            self.build_time_s += time.perf_counter() - t0
+        return self._instances[kind]
+
+    def solve(self, *, x0=None, lam_x0=None, lam_g0=None):
+        """Solve with the builder's current bounds and parameter values.
+
+        ``x0``: scaled initial point (default the builder's guess); ``lam_x0``, ``lam_g0``:
+        multipliers of a neighbouring solution (IPOPT then warm-starts). Returns an
+        :class:`~rvd.transcription.nlp.NLPSolution` (never raises on a failed solve).
+        """
+        from rvd.transcription.nlp import NLPSolution
+
+        b = self.builder
+        if b._version != self._version:
+            raise InputError("the NLP changed after its solver was built; build a new solver")
+        args = b.bounds()._asdict()
+        args["p"] = b.parameter_values()
+        if x0 is not None:
+            args["x0"] = np.asarray(x0, float).ravel()
+        warm = (lam_x0 is not None and lam_g0 is not None and self.spec.name == "ipopt")
+        if warm:
+            args["lam_x0"] = np.asarray(lam_x0, float).ravel()
+            args["lam_g0"] = np.asarray(lam_g0, float).ravel()
+        solver = self._get("warm" if warm else "cold")
+        res = solver(**args)
+        stats = dict(solver.stats())
+        if (self.spec.name == "highs" and not stats.get("success", False)
+                and "infeasible" not in str(stats.get("return_status", "")).lower()):
+            # HiGHS' simplex sometimes stops with status "Not Set" on these LPs; its
+            # interior-point method solves them: retry once (the time counts)
+            first = iterations(stats)
+            solver = self._get("ipm")
+            res = solver(**args)
+            stats = dict(solver.stats())
+            stats["iter_count"] = first + iterations(stats)
+        return NLPSolution(
+            w=np.asarray(res["x"], float).ravel(),
+            f=float(res["f"]) if np.asarray(res["f"]).size else math.nan,
+            success=bool(stats.get("success", False)),
+            return_status=str(stats.get("return_status", stats.get("unified_return_status",
+                                                                   ""))),
+            stats=stats,
+            lam_x=np.asarray(res["lam_x"], float).ravel(),
+            lam_g=np.asarray(res["lam_g"], float).ravel(),
+            p=np.asarray(args["p"], float).ravel(),
+        )
