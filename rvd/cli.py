@@ -1,6 +1,7 @@
-"""The ``rvd`` command.
+"""The ``rvd`` command: ``rvd``, ``python -m rvd`` and ``python -m rvd.cli`` alike.
 
-Sub-commands register themselves in ``COMMANDS`` (name -> (help, add_arguments, run)); each
+The sub-commands live in :mod:`rvd.commands`, one module each, and register themselves there
+(see :func:`rvd.commands.command`); this module only builds the parser and runs one. Each
 ``run`` returns the process exit code. Errors in user input are raised as
 :class:`rvd.errors.InputError` (exit 2) or :class:`rvd.errors.SolveError` (exit 3) and printed
 as one line, never as a traceback.
@@ -10,32 +11,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable
 
 from rvd import __version__
+from rvd.commands import load_all
 from rvd.errors import RvdError
-
-CommandRunner = Callable[[argparse.Namespace], int]
-COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None], CommandRunner]] = {}
-
-
-def command(name: str, help_text: str, add_arguments: Callable[[argparse.ArgumentParser], None]):
-    """Decorator registering ``run(args) -> int`` as sub-command ``name``."""
-
-    def register(run: CommandRunner) -> CommandRunner:
-        COMMANDS[name] = (help_text, add_arguments, run)
-        return run
-
-    return register
-
-
-def _load_commands() -> None:
-    # Imported for their registration side effect; each module owns its sub-command.
-    from rvd import cli_commands  # noqa: F401
 
 
 def build_parser() -> argparse.ArgumentParser:
-    _load_commands()
+    commands = load_all()
     parser = argparse.ArgumentParser(
         prog="rvd",
         description="rvd: rendezvous, proximity operations and docking guidance "
@@ -43,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"rvd {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, (help_text, add_arguments, run) in COMMANDS.items():
+    for name, (help_text, add_arguments, run) in commands.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         add_arguments(p)
         p.set_defaults(run=run)

@@ -19,8 +19,10 @@ The pinned schema (issue [2/8]) with the additions marked (+):
     [horizon]
     duration_s = 2700.0               # fixed final time; objective "time": max_duration_s
     intervals = 100
-    method = "radau"                  # "trapezoidal" | "hermite-simpson" | "radau" |
-    degree = 3                        #   "multiple-shooting"; degree: radau only
+    method = "auto"                   # (+) "auto" (default: by problem class, see
+                                      #   rvd.approach.auto) | "trapezoidal" |
+                                      #   "hermite-simpson" | "radau" | "multiple-shooting" |
+    degree = 3                        #   "exact-zoh"; degree: radau only
     control = "zoh"                   # (+) "zoh" | "linear"
     integrator = "rk4"                # (+) multiple shooting: "rk4" | "rkg"; substeps (+)
     [initial]  position_m, velocity_m_s (LVLH)
@@ -32,7 +34,8 @@ The pinned schema (issue [2/8]) with the additions marked (+):
                "closing-speed" | "plume-impingement" (see CONSTRAINT_KEYS)
     [[waypoint]] (+) time_s, position_m, optional velocity_m_s: hold points at given times
     [verification] (+) position_tolerance_m, velocity_tolerance_m_s, model
-    [solver]   name = "ipopt" | "fatrop" | (+) "highs" (LP/QP); (+) max_iter, tol,
+    [solver]   name = (+) "auto" (default) | "ipopt" | "fatrop" | (+) "highs" (LP/QP);
+               (+) max_iter, tol,
                initial_guess, print_level
 """
 
@@ -47,9 +50,12 @@ from typing import Any
 from rvd.approach.constraints import CONSTRAINT_TYPES, ENFORCE, PathConstraint
 from rvd.approach.problem import Horizon, Problem, TargetOrbit, Waypoint
 from rvd.errors import InputError
+from rvd.transcription.solvers import SOLVER_TYPES
+from rvd.transcription.transcribe import METHODS as TRANSCRIPTION_METHODS
 
 MODELS = ("cw", "linear", "nonlinear")
-METHODS = ("trapezoidal", "hermite-simpson", "radau", "multiple-shooting", "exact-zoh")
+METHODS = ("auto", *TRANSCRIPTION_METHODS)
+SOLVERS = ("auto", *SOLVER_TYPES)
 OBJECTIVES = ("fuel-l1", "fuel-l2", "energy", "time")
 GRAVITY = ("point_mass", "j2", "egm96")
 GUESSES = ("straight-line", "cw-natural", "zero")
@@ -231,7 +237,7 @@ def _read_horizon(h: _Table, objective_has_time: bool) -> Horizon:
             raise InputError(f"{h.key('max_duration_s')} applies only to an objective with "
                              "time; this problem has a fixed duration_s")
         max_duration, min_duration = None, 0.0
-    method = h.string("method", "radau", METHODS)
+    method = h.string("method", "auto", METHODS)
     degree = h.integer("degree", 3, minimum=1)  # used by "radau" only (ignored otherwise)
     if degree > 9:
         raise InputError(f"{h.key('degree')} must be <= 9, got {degree}")
@@ -376,7 +382,7 @@ def parse_problem(data: dict, source: str = "<string>") -> Problem:
     ver.done()
 
     sol = top.table("solver", required=False)
-    solver = sol.string("name", "ipopt", ("ipopt", "fatrop", "highs"))
+    solver = sol.string("name", "auto", SOLVERS)
     options: dict[str, Any] = {}
     if sol.has("max_iter"):
         options["max_iter"] = sol.integer("max_iter", minimum=1)

@@ -24,6 +24,7 @@ Files: ``models/gravity/*.toml`` (keys ``name, source, gm_m3_s2, radius_m, norma
 
 from __future__ import annotations
 
+import importlib.resources
 import math
 import os
 import tomllib
@@ -33,6 +34,7 @@ import casadi as ca
 import numpy as np
 
 from rvd import frames
+from rvd.errors import InputError
 
 #: Field names that :func:`load_field` knows besides a file path.
 FIELD_NAMES = ("point_mass", "j2", "egm96")
@@ -42,9 +44,20 @@ WGS84_FLATTENING = 1 / 298.257223563
 
 
 def models_dir() -> Path:
-    """The ``models/`` data folder: ``$RVD_MODELS_DIR`` or the one beside the ``rvd`` package."""
+    """The ``models/`` data folder (TOML: gravity coefficients, vehicles, ...).
+
+    In this order: ``$RVD_MODELS_DIR`` if set; the copy shipped inside the installed package
+    (``rvd/_models``, mapped from the repository's top-level ``models/`` by pyproject.toml);
+    else, in a source checkout or an editable install, the top-level ``models/`` beside the
+    ``rvd`` package.
+    """
     env = os.environ.get("RVD_MODELS_DIR")
-    return Path(env) if env else Path(__file__).resolve().parent.parent / "models"
+    if env:
+        return Path(env)
+    packaged = importlib.resources.files("rvd") / "_models"
+    if isinstance(packaged, Path) and packaged.is_dir():  # a wheel installs unzipped
+        return packaged
+    return Path(__file__).resolve().parent.parent / "models"
 
 
 # --------------------------------------------------------------------------------------------
@@ -362,34 +375,44 @@ def _read_toml_coefficients(path: Path) -> dict:
     try:
         with open(path, "rb") as fh:
             data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"gravity file {path}: malformed TOML: {exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"gravity file {path}: malformed TOML: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"gravity file {path}: cannot read it: {exc.strerror}") from None
     allowed = {"name", "source", "gm_m3_s2", "radius_m", "normalization", "max_degree",
                "coefficients", "flattening", "tide_system"}
     unknown = sorted(set(data) - allowed)
     if unknown:
-        raise ValueError(f"gravity file {path}: unknown key(s) {unknown}; allowed: "
+        raise InputError(f"gravity file {path}: unknown key(s) {unknown}; allowed: "
                          f"{sorted(allowed)}")
     for key in ("gm_m3_s2", "radius_m", "max_degree", "coefficients"):
         if key not in data:
-            raise ValueError(f"gravity file {path}: missing key {key!r}")
+            raise InputError(f"gravity file {path}: missing key {key!r}")
     if data.get("normalization", "fully-normalized") != "fully-normalized":
-        raise ValueError(f"gravity file {path}: normalization must be 'fully-normalized', got "
+        raise InputError(f"gravity file {path}: normalization must be 'fully-normalized', got "
                          f"{data['normalization']!r}")
     rows = []
     for i, row in enumerate(data["coefficients"]):
-        if not (isinstance(row, list) and len(row) == 4):
-            raise ValueError(f"gravity file {path}: coefficients[{i}] must be [n, m, Cbar, Sbar]")
-        rows.append((int(row[0]), int(row[1]), float(row[2]), float(row[3])))
-    return {
-        "name": str(data.get("name", path.stem)),
-        "source": str(data.get("source", str(path))),
-        "mu": float(data["gm_m3_s2"]),
-        "radius": float(data["radius_m"]),
-        "max_degree": int(data["max_degree"]),
-        "flattening": float(data.get("flattening", 0.0)),
-        "rows": rows,
-    }
+        try:
+            if not (isinstance(row, list) and len(row) == 4):
+                raise TypeError
+            rows.append((int(row[0]), int(row[1]), float(row[2]), float(row[3])))
+        except (TypeError, ValueError):
+            raise InputError(f"gravity file {path}: coefficients[{i}] must be [n, m, Cbar, Sbar]"
+                             ) from None
+    try:
+        return {
+            "name": str(data.get("name", path.stem)),
+            "source": str(data.get("source", str(path))),
+            "mu": float(data["gm_m3_s2"]),
+            "radius": float(data["radius_m"]),
+            "max_degree": int(data["max_degree"]),
+            "flattening": float(data.get("flattening", 0.0)),
+            "rows": rows,
+        }
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"gravity file {path}: gm_m3_s2, radius_m, max_degree and flattening "
+                         f"must be numbers: {exc}") from None
 
 
 def _read_icgem(path: Path) -> dict:
@@ -398,7 +421,11 @@ def _read_icgem(path: Path) -> dict:
     header: dict[str, str] = {}
     rows = []
     in_head = True
-    with open(path, encoding="utf-8", errors="replace") as fh:
+    try:
+        fh = open(path, encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise InputError(f"gravity file {path}: cannot read it: {exc.strerror}") from None
+    with fh:
         for lineno, line in enumerate(fh, 1):
             parts = line.split()
             if not parts:
@@ -415,32 +442,37 @@ def _read_icgem(path: Path) -> dict:
                 n, m = int(parts[1]), int(parts[2])
                 c, s = (float(p.replace("D", "e").replace("d", "e")) for p in parts[3:5])
             except (IndexError, ValueError):
-                raise ValueError(f"gravity file {path}, line {lineno}: bad gfc line") from None
+                raise InputError(f"gravity file {path}, line {lineno}: bad gfc line") from None
             rows.append((n, m, c, s))
     for key in ("earth_gravity_constant", "radius", "max_degree"):
         if key not in header:
-            raise ValueError(f"gravity file {path}: ICGEM header lacks {key!r}")
+            raise InputError(f"gravity file {path}: ICGEM header lacks {key!r}")
     if header.get("norm", "fully_normalized") != "fully_normalized":
-        raise ValueError(f"gravity file {path}: norm must be fully_normalized")
-    return {
-        "name": header.get("modelname", path.stem),
-        "source": f"ICGEM file {path.name}",
-        "mu": float(header["earth_gravity_constant"]),
-        "radius": float(header["radius"]),
-        "max_degree": int(header["max_degree"]),
-        "flattening": 0.0,
-        "rows": rows,
-    }
+        raise InputError(f"gravity file {path}: norm must be fully_normalized")
+    try:
+        return {
+            "name": header.get("modelname", path.stem),
+            "source": f"ICGEM file {path.name}",
+            "mu": float(header["earth_gravity_constant"]),
+            "radius": float(header["radius"]),
+            "max_degree": int(header["max_degree"]),
+            "flattening": 0.0,
+            "rows": rows,
+        }
+    except ValueError as exc:
+        raise InputError(f"gravity file {path}: bad ICGEM header value: {exc}") from None
 
 
 def _read_coefficient_file(path: Path) -> dict:
+    if path.is_dir():
+        raise InputError(f"gravity file {path} is a folder, not a .toml or ICGEM .gfc file")
     if not path.is_file():
-        raise ValueError(f"gravity file {path} does not exist")
+        raise InputError(f"gravity file {path} does not exist")
     if path.suffix == ".toml":
         return _read_toml_coefficients(path)
     if path.suffix == ".gfc":
         return _read_icgem(path)
-    raise ValueError(f"gravity file {path}: unsupported extension {path.suffix!r} "
+    raise InputError(f"gravity file {path}: unsupported extension {path.suffix!r} "
                      "(use .toml or ICGEM .gfc)")
 
 
@@ -454,18 +486,19 @@ def load_field(name: str, degree: int | None = None, order: int | None = None) -
     ``name``: ``"point_mass"``, ``"j2"`` (GM, radius and J2 = -sqrt(5) Cbar_20 from the
     shipped EGM96 file), ``"egm96"``, or a path to a coefficient file (.toml or ICGEM .gfc).
     ``degree``/``order`` truncate a spherical-harmonic field (defaults: the file's maximum
-    degree; order = degree). Raises ``ValueError`` naming the problem.
+    degree; order = degree). Raises :class:`rvd.errors.InputError` (a ``ValueError``) naming
+    the problem.
     """
     if not isinstance(name, str | os.PathLike):
-        raise ValueError(f"gravity field name must be a string or path, got {name!r}")
+        raise InputError(f"gravity field name must be a string or path, got {name!r}")
     for label, value in (("degree", degree), ("order", order)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, int)
                                   or value < 0):
-            raise ValueError(f"{label} must be a non-negative integer, got {value!r}")
+            raise InputError(f"{label} must be a non-negative integer, got {value!r}")
     name_str = os.fspath(name)
     if name_str in ("point_mass", "j2"):
         if degree is not None or order is not None:
-            raise ValueError(f"degree/order apply to spherical-harmonic fields, not {name_str!r}")
+            raise InputError(f"degree/order apply to spherical-harmonic fields, not {name_str!r}")
         egm = _egm96()
         common = dict(mu=egm["mu"], radius=egm["radius"], flattening=egm["flattening"])
         if name_str == "point_mass":
@@ -473,7 +506,7 @@ def load_field(name: str, degree: int | None = None, order: int | None = None) -
                                 source=f"GM of {egm['name']}", **common)
         c20 = next((c for n, m, c, _ in egm["rows"] if (n, m) == (2, 0)), None)
         if c20 is None:
-            raise ValueError(f"{egm['name']} file holds no Cbar_20: cannot form J2")
+            raise InputError(f"{egm['name']} file holds no Cbar_20: cannot form J2")
         return GravityField(name="j2", kind="j2", degree=2, j2=-math.sqrt(5.0) * c20,
                             source=f"J2 = -sqrt(5) Cbar_20 of {egm['name']}", **common)
     if name_str == "egm96":
@@ -481,22 +514,22 @@ def load_field(name: str, degree: int | None = None, order: int | None = None) -
     elif os.sep in name_str or name_str.endswith((".toml", ".gfc")) or Path(name_str).exists():
         data = _read_coefficient_file(Path(name_str))
     else:
-        raise ValueError(f"unknown gravity field {name_str!r}: use one of {list(FIELD_NAMES)} "
+        raise InputError(f"unknown gravity field {name_str!r}: use one of {list(FIELD_NAMES)} "
                          "or a path to a .toml/.gfc coefficient file")
     max_degree = data["max_degree"]
     degree = max_degree if degree is None else degree
     order = degree if order is None else order
     if degree > max_degree:
-        raise ValueError(f"degree {degree} is above what {data['name']!r} holds "
+        raise InputError(f"degree {degree} is above what {data['name']!r} holds "
                          f"(max_degree {max_degree})")
     if order > degree:
-        raise ValueError(f"order {order} must not exceed degree {degree}")
+        raise InputError(f"order {order} must not exceed degree {degree}")
     C = np.zeros((degree + 1, degree + 1))
     S = np.zeros((degree + 1, degree + 1))
     C[0, 0] = 1.0
     for n, m, c, s in data["rows"]:
         if m > n or n < 0 or m < 0:
-            raise ValueError(f"{data['name']}: invalid coefficient index (n={n}, m={m})")
+            raise InputError(f"{data['name']}: invalid coefficient index (n={n}, m={m})")
         if n <= degree and m <= order and n >= 1:
             C[n, m] = c
             S[n, m] = s

@@ -176,8 +176,11 @@ def test_warm_start_from_previous_solution_cuts_iterations(vbar):
     cold = solve_problem(vbar, verify_solution=False)
     warm = solve_problem(vbar, warm_start=cold, verify_solution=False)
     assert warm.status == "optimal"
-    assert warm.delta_v_m_s == pytest.approx(cold.delta_v_m_s, rel=1e-7)
-    assert warm.iterations <= cold.iterations
+    # both within IPOPT's tol 1e-8 on the O(1)-scaled problem: ~1e-7 relative on the fuel
+    assert warm.delta_v_m_s == pytest.approx(cold.delta_v_m_s, rel=1e-6)
+    # the primal-dual warm start from the problem's own optimum: 1 iteration against 14 cold
+    # (casadi 3.8.2); a warm start that were ignored would take the cold count
+    assert warm.iterations <= 0.3 * cold.iterations
 
 
 def test_minimum_time_is_the_feasibility_boundary(vbar):

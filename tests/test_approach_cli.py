@@ -65,11 +65,12 @@ def test_quiet_prints_nothing(capsys):
         ("max_accel_m_s2 = 0.005", 'max_accel_m_s2 = "0.005"',
          "thrust.max_accel_m_s2 must be a number"),
         ('name = "vbar_approach"', "", "missing key 'name'"),
-        ("[solver]", "[solver]\nname2 = 1", "solver.name2"),
-        ("[solver]", '[[constraint]]\nkind = "keep-out-sphere"\ncenter_m = [-1000.0, 0.0, 0.0]\n'
-                     "radius_m = 50.0\n[solver]", "the initial state violates keep-out-sphere"),
-        ("[solver]", '[[constraint]]\nkind = "approach-cone"\napex_m = [0.0, 0.0, 0.0]\n'
-                     'axis = [1.0, 0.0, 0.0]\nhalf_angle_deg = 10.0\n[solver]',
+        ("[verification]", "[solver]\nname2 = 1\n[verification]", "solver.name2"),
+        ("[verification]",
+         '[[constraint]]\nkind = "keep-out-sphere"\ncenter_m = [-1000.0, 0.0, 0.0]\n'
+         "radius_m = 50.0\n[verification]", "the initial state violates keep-out-sphere"),
+        ("[verification]", '[[constraint]]\nkind = "approach-cone"\napex_m = [0.0, 0.0, 0.0]\n'
+                     'axis = [1.0, 0.0, 0.0]\nhalf_angle_deg = 10.0\n[verification]',
          "violates approach-cone"),
     ],
 )

@@ -54,7 +54,8 @@ def edited(**changes):
 
 def test_base_problem_parses_with_defaults_and_si_units():
     p = parse_problem(copy.deepcopy(BASE))
-    assert p.horizon.method == "radau" and p.horizon.degree == 3 and p.solver == "ipopt"
+    # "auto": chosen by problem class (rvd.approach.auto), resolved when solving
+    assert p.horizon.method == "auto" and p.horizon.degree == 3 and p.solver == "auto"
     assert p.target.gravity == "point_mass"
     assert p.target.inclination_rad == pytest.approx(math.radians(51.6))
     assert p.constraints[0].params["half_angle_rad"] == pytest.approx(math.radians(20.0))

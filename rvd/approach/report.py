@@ -22,6 +22,10 @@ def summary_table(result: ApproachResult) -> str:
                     + (f" d={p.horizon.degree}" if p.horizon.method == "radau" else "")
                     + f", N={p.horizon.intervals}, {result.control_interpolation})"),
         ("status", f"{result.status} ({result.solver}: {result.return_status})"),
+    ]
+    if result.method_reason and result.method_reason != "method and solver as given":
+        rows.append(("chosen", f"{p.horizon.method} + {result.solver}: {result.method_reason}"))
+    rows += [
         ("objective", f"{p.objective_kind} = {result.objective:.6g}"),
         ("delta-v", f"{result.delta_v_m_s:.6f} m/s ({p.thrust_limit} limit)"),
         ("duration", f"{result.duration_s:.1f} s"),

@@ -10,6 +10,7 @@ the terminal miss and the constraint margins in physical units.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -19,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from rvd.approach import ocp as ocp_mod
+from rvd.approach.auto import resolve
 from rvd.approach.problem import Problem
 from rvd.errors import InputError
 from rvd.integrators import propagate
@@ -289,7 +291,11 @@ class ApproachSolver:
     def __init__(self, problem: Problem, *, solver: str | None = None, guess: str | None = None,
                  warm=None):
         t0 = time.perf_counter()
-        self.spec = solver_for(problem, solver)
+        if solver is not None:
+            problem = dataclasses.replace(problem, solver=solver)
+        self.solver_override = solver
+        problem, self.method_reason = resolve(problem)
+        self.spec = solver_for(problem)
         self.guess = guess
         self.ocp = ocp_mod.build_ocp(problem, warm=_warm_dict(warm), guess=guess,
                                      solver=self.spec.name)
@@ -302,9 +308,15 @@ class ApproachSolver:
     def structure(self) -> tuple:
         return self.ocp.structure
 
+    def resolve(self, problem: Problem) -> Problem:
+        """``problem`` with this solver's override and ``"auto"`` method/solver resolved."""
+        if self.solver_override is not None:
+            problem = dataclasses.replace(problem, solver=self.solver_override)
+        return resolve(problem)[0]
+
     def accepts(self, problem: Problem) -> bool:
         """Can this build solve ``problem`` (same structure)?"""
-        return ocp_mod.structure_key(problem) == self.ocp.structure
+        return ocp_mod.structure_key(self.resolve(problem)) == self.ocp.structure
 
     def solve(self, problem: Problem | None = None, *, warm_start=None,
               verify_solution: bool = True) -> ApproachResult:
@@ -313,6 +325,8 @@ class ApproachSolver:
         result of another structure: its trajectory as the initial guess)."""
         ocp = self.ocp
         t_start = time.perf_counter()
+        if problem is not None and problem is not ocp.problem:
+            problem = self.resolve(problem)
         if problem is not None and (problem is not ocp.problem or not self._fresh):
             ocp.update(problem, warm=_warm_dict(warm_start), guess=self.guess)
         elif warm_start is not None and not _same_structure(warm_start, ocp):
@@ -322,8 +336,13 @@ class ApproachSolver:
         update_time = time.perf_counter() - t_start
 
         x0 = lam_x = lam_g = None
+        active = {ci: np.zeros(len(pts)) for ci, (_, pts) in ocp.gates.items()}
         if _same_structure(warm_start, ocp):
             x0, lam_x, lam_g = warm_start.w, warm_start.lam_x, warm_start.lam_g
+            # range-gated rows active where the warm trajectory was inside the range
+            for ci, (name, pts) in ocp.gates.items():
+                active[ci] = _gate_points(ocp, ci, pts, x0).astype(float)
+                ocp.builder.set_parameter(name, active[ci])
         sol = self.built.solve(x0=x0, lam_x0=lam_x, lam_g0=lam_g)
         solve_time = sol.stats.get("t_wall_total", None)
         solve_time = time.perf_counter() - t_start - update_time if solve_time is None else \
@@ -334,7 +353,6 @@ class ApproachSolver:
         # trajectory is inside the range and re-solve from the last point (primal-dual),
         # until the set of points inside stops growing.
         plume_rounds = 0
-        active = {ci: np.zeros(len(pts)) for ci, (_, pts) in ocp.gates.items()}
         while ocp.gates:
             grew = False
             for ci, (name, pts) in ocp.gates.items():
@@ -355,6 +373,7 @@ class ApproachSolver:
                          self.build_time_s if self.builds and not hasattr(self, "_reported")
                          else 0.0, plume_rounds)
         self._reported = True
+        result.method_reason = self.method_reason
         if verify_solution and result.status == "optimal":
             result.verification = verify(ocp.model, result.t_s, result.accel_m_s2,
                                          ocp.traj.control)

@@ -281,7 +281,8 @@ class TranscriptionGrid:
         for name, kind, k_tau in self.declared:
             t = self.t0 + k_tau * self._T_num / self.N if self._T_num is not None else math.nan
             self.builder.set_init(name, (self._x_guess if kind == "x" else self._u_guess)(t))
-        self._apply_boundary(self._boundary["x_initial"], self._boundary["x_final"])
+        if self.layout != "condensed":
+            self._apply_boundary(self._boundary["x_initial"], self._boundary["x_final"])
 
     def set_control_bounds(self, u_lb=None, u_ub=None) -> None:
         """New bounds on every control variable (arrays or callables of time)."""

@@ -8,8 +8,9 @@ parameter values, bounds and initial points (rockit's ``to_function``, acados'
 
 Warm starts (:meth:`BuiltSolver.solve` with ``lam_x0``/``lam_g0``): IPOPT is started from the
 previous primal-dual point with a small barrier parameter (``warm_start_init_point``,
-``mu_init`` :math:`10^{-6}` by default, bound pushes :math:`10^{-9}`), so that a neighbouring
-solution costs a fraction of a cold start's iterations. IPOPT reads its options when it is
+``mu_init`` :math:`10^{-4}` by default, bound pushes :math:`10^{-6}`), so that a neighbouring
+solution costs a fraction of a cold start's iterations; a warm start that does not converge is
+retried cold (both counted). IPOPT reads its options when it is
 constructed, so the warm-start instance is a second solver built on first use. HiGHS (an
 LP/QP solver) and fatrop take the primal point only.
 """
@@ -79,8 +80,11 @@ class Ipopt(SolverSpec):
 
     bound_relax_factor: float = 0.0
     mu_strategy: str = "monotone"
-    warm_mu_init: float = 1e-6
-    warm_bound_push: float = 1e-9
+    #: measured on the shipped problems with a 2 % longer horizon (iterations warm / cold):
+    #: rbar cone 30/39, fly-around 11/36, elliptic 59/18 .. 6/18, L2 out-of-plane 108/92;
+    #: mu_init 1e-6 with pushes 1e-9 was worse on the L1/L2 problems (70/39, 374/92)
+    warm_mu_init: float = 1e-4
+    warm_bound_push: float = 1e-6
 
     name: ClassVar[str] = "ipopt"
 
@@ -178,6 +182,9 @@ class BuiltSolver:
                              "corridor constraints); use 'ipopt'")
         self._instances: dict[str, Any] = {}
         self._get("cold")
+        t0 = time.perf_counter()
+        builder.parameter_values()  # derived parameters (e.g. exact-ZOH matrices) once now
+        self.build_time_s += time.perf_counter() - t0
 
     def _get(self, kind: str):
         if kind not in self._instances:
@@ -213,6 +220,14 @@ class BuiltSolver:
         solver = self._get("warm" if warm else "cold")
         res = solver(**args)
         stats = dict(solver.stats())
+        if warm and not stats.get("success", False):
+            first = iterations(stats)
+            for key in ("lam_x0", "lam_g0"):
+                args.pop(key)
+            solver = self._get("cold")
+            res = solver(**args)
+            stats = dict(solver.stats())
+            stats["iter_count"] = first + iterations(stats)
         if (self.spec.name == "highs" and not stats.get("success", False)
                 and "infeasible" not in str(stats.get("return_status", "")).lower()):
             # HiGHS' simplex sometimes stops with status "Not Set" on these LPs; its
