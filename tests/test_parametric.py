@@ -119,7 +119,7 @@ def test_auto_equals_explicit_radau_ipopt(path):
     auto = parse_problem(_without(path, "horizon.method", "solver.name"), str(path))
     r_auto = solve_problem(auto)
     explicit = dataclasses.replace(replace(auto, method="radau"), solver="ipopt")
-    r_radau = solve_problem(explicit, verify_solution=False)
+    r_radau = solve_problem(explicit)  # verified: both tightened alike for enforce = "dense"
     assert r_auto.status == "optimal", r_auto.message
     assert r_auto.verification["within_tolerance"]
     assert r_auto.delta_v_m_s == pytest.approx(r_radau.delta_v_m_s, rel=1e-5)

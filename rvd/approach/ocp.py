@@ -278,6 +278,9 @@ class ApproachOCP:
                 b.set_parameter(f"waypoint[{wp.index}].velocity_m_s", wp.velocity_m_s)
         for name, _ in self.gates.values():
             b.set_parameter(name, 0.0)
+        for c in problem.constraints:
+            if c.enforce == "dense":
+                b.set_parameter(f"constraint[{c.index}].tightening", 0.0)
         x_final = np.full(model.nx, np.nan)
         x_final[0:6] = np.r_[problem.final_position_m, problem.final_velocity_m_s]
         grid.set_boundary(model.x0, x_final)
@@ -610,9 +613,13 @@ def _add_path_constraints(ocp: ApproachOCP) -> None:
             s_act = b.parameter(name, len(points), value=0.0)
             ocp.gates[c.index] = (name, points)
             big = 4.0 * ocp.ctrl.max_accel
+        # enforce = "dense": a tightening delta >= 0 (a parameter, raised by the solver until
+        # the check between the nodes on the verified trajectory holds)
+        delta = (b.parameter(f"constraint[{c.index}].tightening", value=0.0)
+                 if c.enforce == "dense" else 0.0)
         for j, i in enumerate(points):
             pt = traj.points[i]
-            margin = c.margin(ocp.quantities(pt.x, pt.u), g, ocp.eps, eps_a)
+            margin = c.margin(ocp.quantities(pt.x, pt.u), g, ocp.eps, eps_a) - delta
             if c.range_gated:
                 margin = margin + (1.0 - s_act[j]) * big
             b.constraint(margin, lb=0.0, ub=math.inf, group=c.label, stage=pt.stage,

@@ -41,8 +41,11 @@ def summary_table(result: ApproachResult) -> str:
                                       f"{v['velocity_tolerance_m_s']:g} m/s)"))
     for label, m in result.margins.items():
         state = "ok" if m["satisfied"] else "VIOLATED"
-        rows.append((f"margin {label}", f"{m['min_margin']:.4g} {m['unit']} at t = "
-                                        f"{m['at_time_s']:.1f} s ({state})"))
+        text = f"{m['min_margin']:.4g} {m['unit']} at t = {m['at_time_s']:.1f} s"
+        if "dense_min_margin" in m:
+            text = (f"nodes {text}; between nodes {m['dense_min_margin']:.4g} {m['unit']} at "
+                    f"t = {m['dense_at_time_s']:.1f} s")
+        rows.append((f"margin {label}", f"{text} ({state})"))
     rows += [
         ("max violation", f"{result.max_constraint_violation:.3g}"),
         ("iterations", f"{result.iterations}"),

@@ -21,9 +21,9 @@ import numpy as np
 
 from rvd.approach import ocp as ocp_mod
 from rvd.approach.auto import resolve
+from rvd.approach.dense import dense_margins, fly_dense
 from rvd.approach.problem import Problem
 from rvd.errors import InputError
-from rvd.integrators import propagate
 from rvd.transcription.solvers import SOLVER_TYPES, iterations
 
 SOLVERS = tuple(SOLVER_TYPES)
@@ -135,34 +135,19 @@ def delta_v(accel: np.ndarray, h: np.ndarray, limit: str, interpolation: str) ->
     return total
 
 
-def _truth_with_linear_control(truth: ca.Function) -> ca.Function:
-    """Truth dynamics with a control linear in time over an interval: x = (x_truth, s),
-    u = (a_start, a_end), p = (h,), a(s) = a_start + (a_end - a_start) s / h."""
-    nx = truth.size1_in(0)
-    x = ca.SX.sym("x", nx + 1)
-    u = ca.SX.sym("u", 6)
-    p = ca.SX.sym("h", 1)
-    a = u[0:3] + (u[3:6] - u[0:3]) * x[nx] / p[0]
-    xdot = truth(x[0:nx], a, ca.DM.zeros(0, 1))
-    return ca.Function("rvd_truth_linear_control", [x, u, p], [ca.vertcat(xdot, 1.0)])
+#: points per interval of the dense check between nodes on the verified trajectory
+DENSE_POINTS = 50
 
 
 def verify(model: ocp_mod.ApproachModel, t: np.ndarray, accel: np.ndarray,
-           interpolation: str) -> dict[str, Any]:
-    """Re-integrate the controls with CVODES on the exact nonlinear model (2.9)."""
+           interpolation: str, *, points_per_interval: int = DENSE_POINTS) -> dict[str, Any]:
+    """Re-integrate the controls with CVODES on the exact nonlinear model (2.9), at
+    ``points_per_interval`` points inside every interval as well as the nodes; the terminal
+    miss, and (key ``"dense"``) the trajectory for the dense constraint check."""
     prob = model.problem
-    x0 = model.truth_x0()
-    if interpolation == "zoh":
-        xs = propagate(model.truth, x0, t, u=accel, rtol=1e-10, atol=1e-9)
-        x_end = xs[-1]
-    else:
-        f_lin = _truth_with_linear_control(model.truth)
-        x_end = np.r_[x0, 0.0]
-        for k in range(len(t) - 1):
-            h = t[k + 1] - t[k]
-            x_start = np.r_[x_end[:-1], 0.0]
-            x_end = propagate(f_lin, x_start, [0.0, h], u=np.r_[accel[k], accel[k + 1]],
-                              p=[h], rtol=1e-10, atol=1e-9)[-1]
+    traj = fly_dense(model.truth, model.truth_x0(), np.asarray(t, float), accel, interpolation,
+                     points_per_interval=points_per_interval, rtol=1e-10, atol=1e-9)
+    x_end = traj.x[-1]
     miss_r = float(np.linalg.norm(x_end[0:3] - np.asarray(prob.final_position_m)))
     miss_v = float(np.linalg.norm(x_end[3:6] - np.asarray(prob.final_velocity_m_s)))
     return {
@@ -173,7 +158,25 @@ def verify(model: ocp_mod.ApproachModel, t: np.ndarray, accel: np.ndarray,
         "velocity_tolerance_m_s": prob.velocity_tolerance_m_s,
         "within_tolerance": bool(miss_r <= prob.position_tolerance_m
                                  and miss_v <= prob.velocity_tolerance_m_s),
+        "dense_points_per_interval": int(points_per_interval),
+        "dense": traj,
     }
+
+
+def add_dense_margins(result: ApproachResult, horizon_s: float) -> None:
+    """Merge the dense check of the verified trajectory into ``result.margins``: each
+    constraint's ``satisfied`` holds only if it holds at the nodes *and* between them."""
+    traj = result.verification.pop("dense", None)
+    if traj is None:
+        return
+    dense = dense_margins(result.problem.constraints, traj, horizon_s)
+    for label, d in dense.items():
+        m = result.margins.setdefault(label, {"min_margin": math.inf, "unit": d["unit"],
+                                              "at_time_s": math.nan, "satisfied": True})
+        m["dense_min_margin"] = d["min_margin"]
+        m["dense_at_time_s"] = d["at_time_s"]
+        m["node_satisfied"] = m["satisfied"]
+        m["satisfied"] = bool(m["satisfied"] and d["satisfied"])
 
 
 def constraint_margins(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> dict[str, dict[str, Any]]:
@@ -377,6 +380,43 @@ class ApproachSolver:
         if verify_solution and result.status == "optimal":
             result.verification = verify(ocp.model, result.t_s, result.accel_m_s2,
                                          ocp.traj.control)
+            add_dense_margins(result, result.duration_s)
+            result = self._tighten(result, sol)
+        return result
+
+    def _tighten(self, result: ApproachResult, sol) -> ApproachResult:
+        """``enforce = "dense"``: while a constraint fails its dense check on the verified
+        trajectory, tighten its rows by the shortfall (x 1.2, plus 1e-6 of the range scale)
+        and re-solve from the last point (at most 6 rounds)."""
+        ocp = self.ocp
+        dense = [c for c in ocp.problem.constraints if c.enforce == "dense"]
+        rounds, extra_iters, extra_time = 0, 0, 0.0
+        while dense and rounds < 6 and result.status == "optimal":
+            short = {c: -result.margins[c.label].get("dense_min_margin", 0.0) for c in dense
+                     if not result.margins[c.label]["satisfied"]}
+            if not short:
+                break
+            for c, amount in short.items():
+                name = f"constraint[{c.index}].tightening"
+                value = float(ocp.builder.parameter_value(name)[0])
+                ocp.builder.set_parameter(name, value + 1.2 * max(amount, 0.0)
+                                          + 1e-6 * ocp.range_scale)
+            t0 = time.perf_counter()
+            sol = self.built.solve(x0=sol.w, lam_x0=sol.lam_x, lam_g0=sol.lam_g)
+            extra_time += time.perf_counter() - t0
+            extra_iters += iterations(sol.stats)
+            rounds += 1
+            new = _result(ocp, self.spec.name, sol, result.iterations + extra_iters,
+                          result.solve_time_s + extra_time, result.build_time_s, 0)
+            new.method_reason = result.method_reason
+            if new.status == "optimal":
+                new.verification = verify(ocp.model, new.t_s, new.accel_m_s2, ocp.traj.control)
+                add_dense_margins(new, new.duration_s)
+            result = new
+        if rounds:
+            tight = ", ".join(f"{c.label} by {float(ocp.builder.parameter_value(f'constraint[{c.index}].tightening')[0]):.3g} {c.unit}" for c in dense)  # noqa: E501
+            result.message += f" (tightened for the dense check over {rounds} re-solve(s): " \
+                              f"{tight})"
         return result
 
 
