@@ -267,8 +267,7 @@ def test_plot_two_and_three_keys(tmp_path, capsys):
                              ("initial.position_m[0]", -1000.0, -800.0, 2)], verify=False)
     plot_sweep(three, tmp_path / "three.png")
     assert (tmp_path / "three.png").read_bytes()[:8] == PNG
-    assert [p.name for p in tmp_path.iterdir()] == ["three.png", "two.png"] or \
-        sorted(p.name for p in tmp_path.iterdir()) == ["three.png", "two.png"]  # no temp left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["three.png", "two.png"]  # no temp
 
 
 # --------------------------------------------------------------------------------------------
@@ -363,3 +362,26 @@ def test_warm_starts_cut_ipopt_iterations(ipopt_vbar):
     for w, c in zip(warm.points, cold.points, strict=True):
         # both at IPOPT's tol 1e-8 on an O(1) scaled objective
         assert w.delta_v_m_s == pytest.approx(c.delta_v_m_s, rel=1e-6)
+
+
+def test_progress_bar_on_a_tty_only(capsys, monkeypatch):
+    import io
+    import sys
+
+    class FakeTTY(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = FakeTTY()
+    monkeypatch.setattr(sys, "stderr", tty)
+    code = main(["sweep", str(VBAR), "--vary", "horizon.duration_s=1800:3600:3", "--no-verify"])
+    assert code == 0
+    text = tty.getvalue()
+    assert text.count("\r") == 3 and text.endswith("\n")  # one line, rewritten
+    assert "\rsweep 1/3 [=======.............] horizon.duration_s=1800 optimal" in text
+    assert "\rsweep 3/3 [====================] horizon.duration_s=3600 optimal" in text
+    assert "optimal" in capsys.readouterr().out  # the table on stdout
+    tty.seek(0), tty.truncate()
+    assert main(["sweep", str(VBAR), "--vary", "horizon.duration_s=1800:3600:3", "--quiet",
+                 "--no-verify"]) == 0
+    assert tty.getvalue() == ""

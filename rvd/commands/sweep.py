@@ -10,6 +10,7 @@ bad input (nothing written), 3 when no point solved.
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 
 from rvd.commands import command
@@ -51,6 +52,7 @@ class _ProgressBar:
         values = " ".join(f"{k}={_format_value(v)}" for k, v in point.values.items())
         line = f"sweep {done}/{total} [{'=' * filled}{'.' * (_BAR - filled)}] {values} " \
                f"{point.status}"
+        line = line[:shutil.get_terminal_size((100, 24)).columns - 1]  # one line, never wrapped
         self.stream.write("\r" + line.ljust(self.width))
         self.width = max(self.width, len(line))
         self.stream.flush()
@@ -107,6 +109,8 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     for out, label in ((args.json, "--json"), (args.plot, "--plot")):
         if out is not None and not Path(out).resolve().parent.is_dir():
             raise InputError(f"{label}: folder of {out!r} does not exist")
+        if out is not None and Path(out).is_dir():
+            raise InputError(f"{label}: {out!r} is a folder, not a file")
     bar = _ProgressBar(sys.stderr) if not args.quiet and sys.stderr.isatty() else None
     try:
         result = run_sweep(args.file, vary, progress=bar, verify=not args.no_verify)
