@@ -16,9 +16,9 @@ For every shipped problem (``ocp/*.toml``) at N = 50, 100, 200, 400 intervals, i
   re-run on the CW model so that both sides solve the same problem). All peers discretize the
   CW dynamics exactly for a zero-order-hold control (Van Loan), except rockit (RK4):
 
-  - ``scipy-highs LP``: :func:`rvd.approach.convex.solve_scipy_highs`, the sparse LP in
+  - ``scipy-highs LP``: :func:`tests.oracles.convex.solve_scipy_highs`, the sparse LP in
     ``scipy.optimize.linprog`` (HiGHS); fuel-l1 / per-axis only;
-  - ``cvxpy-clarabel``: :func:`rvd.approach.convex.solve_cvxpy` (LP or SOCP; solve time is
+  - ``cvxpy-clarabel``: :func:`tests.oracles.convex.solve_cvxpy` (LP or SOCP; solve time is
     Clarabel's own reported time, cvxpy's compilation counts as build);
   - ``casadi nlpsol fatrop``: the exact-ZOH problem written here as a plain ``casadi.nlpsol``
     (SX, stage-ordered variables ``[x_k, u_k]``, gap-closing rows first in each stage,
@@ -30,7 +30,7 @@ For every shipped problem (``ocp/*.toml``) at N = 50, 100, 200, 400 intervals, i
     the rest of the first ``ocp.solve()`` (transcription, solver construction) plus the
     ``Ocp`` set-up;
   - context, not counted as a peer: ``casadi conic highs``,
-    :func:`rvd.approach.convex.solve_casadi_conic` (rvd's own LP through ``casadi.conic``).
+    :func:`tests.oracles.convex.solve_casadi_conic` (the same LP through ``casadi.conic``).
 
   Each peer's delta-v is printed as its relative difference to rvd's as-shipped row at the
   same N, so that equal work is compared (exact-ZOH rows agree to solver tolerance; other
@@ -81,10 +81,16 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from rvd.approach import SOLVERS, build_model, convex, solve_problem
+from rvd.approach import SOLVERS, build_model, solve_problem
 from rvd.config import Problem, load_problem
+from rvd.dynamics.relative_motion import cw_matrices
 from rvd.errors import InputError
 from rvd.transcription import METHODS
+
+# The convex twins are a test oracle (tests/oracles/convex.py, not part of the rvd package):
+# the repository root goes on sys.path so that `python benchmarks/ocp_bench.py` finds them.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tests.oracles import convex  # noqa: E402
 
 OCP_DIR = Path(__file__).resolve().parents[1] / "ocp"
 N_FULL = (50, 100, 200, 400)
@@ -335,7 +341,7 @@ def fatrop_peer(cw: CW):
         N, h = cw.N, cw.T / cw.N
         rs, vs = cw.scales()
         sx = np.r_[[rs] * 3, [vs] * 3]
-        A, B = convex.cw_matrices(cw.n)
+        A, B = cw_matrices(cw.n)
         phi, gam = convex.zoh_discretization(A, B, h)
         phi_s = ca.DM(phi * (1.0 / sx)[:, None] * sx[None, :])
         gam_s = gam * (cw.umax / sx)[:, None]
@@ -405,7 +411,7 @@ def rockit_peer(cw: CW):
 
     def build():
         t0 = time.perf_counter()
-        A, B = convex.cw_matrices(cw.n)
+        A, B = cw_matrices(cw.n)
         rs, vs = cw.scales()
         N, h = cw.N, cw.T / cw.N
         ocp = rockit.Ocp(T=cw.T)

@@ -35,6 +35,7 @@ import numpy as np
 
 from rvd import frames
 from rvd.errors import InputError
+from rvd.validation import vector
 
 #: Field names that :func:`load_field` knows besides a file path.
 FIELD_NAMES = ("point_mass", "j2", "egm96")
@@ -284,10 +285,6 @@ class GravityField:
         """G(r_ecef) in ECEF components, for a CasADi expression (SX inlines, MX calls)."""
         return self.acceleration_function()(r_ecef)
 
-    def acceleration_eci_expr(self, r_eci, greenwich_angle=0.0):
-        """G in ECI components at an ECI position, Earth turned by ``greenwich_angle``."""
-        return self.eci_function()(r_eci, greenwich_angle)[0]
-
     # numeric ----------------------------------------------------------------------------
     def check_position(self, r_ecef, what: str = "r_ecef") -> np.ndarray:
         """``r_ecef`` as a float (3,) array, or ValueError naming what is wrong."""
@@ -339,8 +336,8 @@ def px_lvlh(field: GravityField, r_eci, v_eci, greenwich_angle_rad: float = 0.0)
     :math:`P_x^{ecef}` = ``ca.jacobian`` of the field's acceleration (not normalized by
     :math:`\mu/R^3`).
     """
-    r = _check_vector(r_eci, "r_eci")
-    v = _check_vector(v_eci, "v_eci")
+    r = vector(r_eci, 3, "r_eci", broadcast=False)
+    v = vector(v_eci, 3, "v_eci", broadcast=False)
     theta = float(greenwich_angle_rad)
     if not math.isfinite(theta):
         raise ValueError(f"greenwich_angle_rad must be finite, got {greenwich_angle_rad!r}")
@@ -352,18 +349,6 @@ def px_lvlh(field: GravityField, r_eci, v_eci, greenwich_angle_rad: float = 0.0)
     px_eci = np.asarray(field.eci_function()(r, theta)[1])
     a_o = np.asarray(frames.C_eci_from_lvlh(r, v))
     return a_o.T @ px_eci @ a_o
-
-
-def _check_vector(value, what: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{what} must be a numeric 3-vector: {exc}") from None
-    if arr.shape != (3,):
-        raise ValueError(f"{what} must have shape (3,), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{what} must be finite, got {arr.tolist()}")
-    return arr
 
 
 # --------------------------------------------------------------------------------------------

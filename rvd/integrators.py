@@ -6,7 +6,8 @@ Two families live here:
   written once for SX, MX and DM. :func:`step_function` freezes one step of length ``h`` into a
   named ``casadi.Function`` ``(x0, u, p, h) -> xf`` that can sit inside an NLP or be exported to C;
   :func:`rk_step_expr` returns the same step as an expression, for transcription code that
-  inlines it.
+  inlines it; :func:`rk_stages`, the one tableau engine both use, also gives the stage states
+  (the quadrature nodes of multiple shooting) and takes a control that varies over the step.
 * **Variable-step truth propagation** with SUNDIALS CVODES (:func:`propagate`,
   :func:`truth_step_function`), the independent reference that tests and simulations compare the
   fixed-step schemes against.
@@ -25,18 +26,26 @@ from __future__ import annotations
 import math
 import re
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 from decimal import Decimal, localcontext
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
+
+from rvd.errors import InputError
+from rvd.validation import vector
 
 __all__ = [
     "ButcherTableau",
     "EULER",
     "RK4",
     "RKG",
+    "RKStage",
     "TABLEAUS",
+    "check_dynamics",
+    "rk_stages",
     "rk_step_expr",
     "step_function",
     "truth_step_function",
@@ -58,8 +67,9 @@ class ButcherTableau:
         k_i = f\Big(x + h \sum_{j<i} a_{ij} k_j,\; u,\; p\Big), \qquad
         x_f = x + h \sum_{i=1}^{s} b_i k_i
 
-    ``c`` (the stage times, :math:`c_i = \sum_j a_{ij}`) is kept for documentation and checks;
-    the dynamics are autonomous, so the step itself never reads it.
+    ``c`` (the stage times, :math:`c_i = \sum_j a_{ij}`): the autonomous zero-order-hold step
+    never reads it; :func:`rk_stages` passes it to a control or parameters that vary over the
+    step (multiple shooting).
 
     Attributes:
         name: short identifier (``"rkg"``), used in Function names.
@@ -191,30 +201,39 @@ TABLEAUS: dict[str, ButcherTableau] = {"euler": EULER, "rk4": RK4, "rkg": RKG}
 _SIGNATURE = "f(x, u, p) -> xdot with x a dense (nx, 1) column and xdot of the same shape"
 
 
-def _check_dynamics(f: ca.Function) -> tuple[int, int, int]:
-    """Validate the dynamics signature; return ``(nx, nu, np)``."""
+def check_dynamics(f: ca.Function, *, extra_outputs: bool = False) -> tuple[int, int, int]:
+    """Validate the dynamics signature ``f(x, u, p) -> xdot``; return ``(nx, nu, np)``.
+
+    ``x`` must be a dense non-empty column, ``u`` and ``p`` dense columns or empty, and the
+    first output ``xdot`` of ``x``'s shape. With ``extra_outputs`` ``f`` may return more
+    outputs after ``xdot`` (a transcription reads the first only); without, exactly one.
+
+    Raises:
+        InputError: (a ``ValueError``) naming ``f`` and what is wrong with it.
+    """
     if not isinstance(f, ca.Function):
-        raise ValueError(f"f must be a casadi.Function {_SIGNATURE}; got {type(f).__name__}")
-    if f.n_in() != 3 or f.n_out() != 1:
-        raise ValueError(
-            f"f {f.name()!r} must have exactly 3 inputs (x, u, p) and 1 output (xdot), "
+        raise InputError(f"f must be a casadi.Function {_SIGNATURE}; got {type(f).__name__}")
+    if f.n_in() != 3 or (f.n_out() < 1 if extra_outputs else f.n_out() != 1):
+        outputs = "return xdot first" if extra_outputs else "1 output (xdot)"
+        raise InputError(
+            f"f {f.name()!r} must have exactly 3 inputs (x, u, p) and {outputs}, "
             f"i.e. {_SIGNATURE}; it has {f.n_in()} inputs {f.name_in()} and "
             f"{f.n_out()} outputs {f.name_out()}. Wrap it, e.g. with a size-0 p, if needed."
         )
     nx = f.size1_in(0)
     if f.size2_in(0) != 1 or nx == 0 or not f.sparsity_in(0).is_dense():
-        raise ValueError(
+        raise InputError(
             f"f {f.name()!r}: input 0 ({f.name_in(0)!r}) must be a dense non-empty column, "
             f"{_SIGNATURE}; it is {f.size_in(0)}"
         )
     if f.size_out(0) != (nx, 1):
-        raise ValueError(
+        raise InputError(
             f"f {f.name()!r}: output {f.name_out(0)!r} has shape {f.size_out(0)}, expected "
             f"{(nx, 1)} to match x; {_SIGNATURE}"
         )
     for i in (1, 2):
         if f.numel_in(i) and (f.size2_in(i) != 1 or not f.sparsity_in(i).is_dense()):
-            raise ValueError(
+            raise InputError(
                 f"f {f.name()!r}: input {i} ({f.name_in(i)!r}) must be a dense column vector "
                 f"(or empty); it is {f.size_in(i)}"
             )
@@ -250,6 +269,56 @@ def _symbols(f: ca.Function, sym: type, names: tuple[str, str, str]) -> list:
 # --------------------------------------------------------------------------------------------
 
 
+class RKStage(NamedTuple):
+    """One stage of an explicit Runge-Kutta step (see :func:`rk_stages`)."""
+
+    c: float  #: stage time, a fraction of the step
+    b: float  #: quadrature weight of the stage
+    state: Any  #: stage state Y_i
+    control: Any  #: control at the stage time, u(c_i)
+    slope: Any  #: K_i = xdot(Y_i, u_i, c_i)
+
+
+def rk_stages(xdot: Callable, x, control: Callable, h, tableau: ButcherTableau | str):
+    r"""One explicit Runge-Kutta step with a control that may vary over it; the one RK engine.
+
+    .. math::
+
+        Y_i = x + h \sum_{j<i} a_{ij} K_j,\qquad
+        K_i = \dot x\big(Y_i,\ u(c_i),\ c_i\big),\qquad
+        x_f = x + h \sum_i b_i K_i
+
+    Zero coefficients are skipped (Euler costs one evaluation of ``xdot``, RK4/RKG four), and
+    the sums are accumulated in the order of ``j`` (``i``), so the same tableau gives the same
+    expression wherever it is used. :func:`rk_step_expr` is the zero-order-hold case;
+    :mod:`rvd.transcription.shooting` also reads the stage states and controls, the nodes of
+    its running-cost quadrature.
+
+    Args:
+        xdot: ``(y, u, c) -> slope``: the dynamics at state ``y`` and control ``u`` at fraction
+            ``c`` of the step (the stage time, for time-varying parameters).
+        x: state at the start of the step (SX, MX, DM or array-like).
+        control: ``c -> u``, the control at fraction ``c`` of the step.
+        h: step length [s] (symbolic or numeric).
+        tableau: a :class:`ButcherTableau` or a key of :data:`TABLEAUS`.
+
+    Returns:
+        ``(x_f, stages)``: the state after the step and the list of its :class:`RKStage`.
+
+    Source: henderson_1992_nasa_cr185676 Appendix A (Runge-Kutta-Gill; coefficients: Gill 1951,
+    as in ../shared/equations/henderson.md §8), written for a general tableau.
+    """
+    tab = _tableau(tableau)
+    stages: list[RKStage] = []
+    for i in range(tab.stages):
+        terms = [a_ij * stages[j].slope for j, a_ij in enumerate(tab.a[i][:i]) if a_ij != 0.0]
+        y = x + h * sum(terms[1:], terms[0]) if terms else x
+        u = control(tab.c[i])
+        stages.append(RKStage(tab.c[i], tab.b[i], y, u, xdot(y, u, tab.c[i])))
+    weighted = [st.b * st.slope for st in stages if st.b != 0.0]
+    return x + h * sum(weighted[1:], weighted[0]), stages
+
+
 def rk_step_expr(f: ca.Function, x, u, p, h, tableau: ButcherTableau | str):
     r"""One explicit Runge-Kutta step of ``f`` as an expression (SX, MX or DM alike).
 
@@ -258,8 +327,9 @@ def rk_step_expr(f: ca.Function, x, u, p, h, tableau: ButcherTableau | str):
         k_i = f\Big(x + h \sum_{j<i} a_{ij} k_j,\; u,\; p\Big),\quad i = 1..s, \qquad
         x_f = x + h \sum_{i=1}^{s} b_i k_i
 
-    ``u`` is held constant over the step (zero-order hold). Zero coefficients are skipped, so
-    Euler costs one evaluation of ``f`` and RK4/RKG four.
+    ``u`` is held constant over the step (zero-order hold): :func:`rk_stages` with a constant
+    control. Zero coefficients are skipped, so Euler costs one evaluation of ``f`` and RK4/RKG
+    four.
 
     Args:
         f: dynamics ``f(x, u, p) -> xdot`` (see module docstring).
@@ -273,15 +343,9 @@ def rk_step_expr(f: ca.Function, x, u, p, h, tableau: ButcherTableau | str):
     Source: henderson_1992_nasa_cr185676 Appendix A (Runge-Kutta-Gill; coefficients: Gill 1951,
     as in ../shared/equations/henderson.md §8), written for a general tableau.
     """
-    _check_dynamics(f)
-    tab = _tableau(tableau)
-    k = []
-    for i in range(tab.stages):
-        terms = [a_ij * k[j] for j, a_ij in enumerate(tab.a[i][:i]) if a_ij != 0.0]
-        x_stage = x + h * sum(terms[1:], terms[0]) if terms else x
-        k.append(f(x_stage, u, p))
-    weighted = [b_i * k_i for b_i, k_i in zip(tab.b, k, strict=True) if b_i != 0.0]
-    return x + h * sum(weighted[1:], weighted[0])
+    check_dynamics(f)
+    x_f, _ = rk_stages(lambda y, u_c, c: f(y, u_c, p), x, lambda c: u, h, tableau)
+    return x_f
 
 
 def step_function(
@@ -321,7 +385,7 @@ def step_function(
     as in ../shared/equations/henderson.md §8).
     """
     tab = _tableau(method)
-    _check_dynamics(f)
+    check_dynamics(f)
     if isinstance(n_substeps, bool) or not isinstance(n_substeps, int | np.integer):
         raise ValueError(f"n_substeps must be a positive int; got {n_substeps!r}")
     if n_substeps < 1:
@@ -351,7 +415,7 @@ def step_function(
 # rtol = atol = 1e-12 it takes ~185 steps instead of ~730 and ends ~15x closer to the closed
 # form (1.7e-10 vs 2.6e-9 relative position error after one orbit); orbital and relative-motion
 # problems are smooth and non-stiff.
-_CVODES_METHOD = "adams"
+CVODES_METHOD = "adams"
 _TRUTH_CACHE: OrderedDict[tuple, tuple[ca.Function, ca.Function]] = OrderedDict()
 _TRUTH_CACHE_SIZE = 32
 
@@ -397,7 +461,7 @@ def truth_step_function(
     Source: Not in report (the reference solution against which henderson_1992_nasa_cr185676
     Appendix A integrators are checked); SUNDIALS CVODES via ``casadi.integrator``.
     """
-    nx, nu, n_p = _check_dynamics(f)
+    nx, nu, n_p = check_dynamics(f)
     _check_tolerances(rtol, atol, max_num_steps)
     key = (f.name(), id(f), float(rtol), float(atol), int(max_num_steps))
     hit = _TRUTH_CACHE.get(key)
@@ -410,7 +474,7 @@ def truth_step_function(
         "reltol": float(rtol),
         "abstol": float(atol),
         "max_num_steps": int(max_num_steps),
-        "linear_multistep_method": _CVODES_METHOD,
+        "linear_multistep_method": CVODES_METHOD,
     }
     error: Exception | None = None
     integ = None
@@ -437,16 +501,6 @@ def truth_step_function(
     while len(_TRUTH_CACHE) > _TRUTH_CACHE_SIZE:
         _TRUTH_CACHE.popitem(last=False)
     return fun
-
-
-def _as_vector(value, n: int, label: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim > 2 or arr.size != n or (arr.ndim == 2 and 1 not in arr.shape):
-        raise ValueError(f"{label} must be a vector of length {n}; got shape {arr.shape}")
-    arr = arr.reshape(n)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{label} must be finite; got {arr}")
-    return arr
 
 
 def propagate(
@@ -489,9 +543,9 @@ def propagate(
     Source: Not in report (the reference solution against which henderson_1992_nasa_cr185676
     Appendix A integrators are checked); SUNDIALS CVODES via ``casadi.integrator``.
     """
-    nx, nu, n_p = _check_dynamics(f)
+    nx, nu, n_p = check_dynamics(f)
     _check_tolerances(rtol, atol, max_num_steps)
-    x_init = _as_vector(x0, nx, "x0")
+    x_init = vector(x0, nx, "x0", broadcast=False)
 
     t = np.asarray(t_grid, dtype=float)
     if t.ndim != 1 or t.size == 0:
@@ -528,7 +582,7 @@ def propagate(
             raise ValueError(f"p is required: f {f.name()!r} takes {n_p} parameters")
         p_vec = np.zeros(0)
     else:
-        p_vec = _as_vector(p, n_p, "p")
+        p_vec = vector(p, n_p, "p", broadcast=False)
 
     step = truth_step_function(f, rtol=rtol, atol=atol, max_num_steps=max_num_steps)
     out = np.empty((n_int + 1, nx))

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from rvd.approach import build_model, solve_problem
-from rvd.approach.convex import ConvexProblem, solve_cvxpy, solve_scipy_highs
 from rvd.config import load_problem
+from tests.oracles.convex import ConvexProblem, solve_cvxpy, solve_scipy_highs
 
 ROOT = Path(__file__).resolve().parent.parent
 

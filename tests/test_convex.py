@@ -1,11 +1,11 @@
-r"""rvd.approach.convex against independent truths.
+r"""The convex oracle (tests/oracles/convex.py) and rvd's CW matrices against independent truths.
 
 Truths used (none comes from the module's own output):
 
 * CVODES propagation of CW (:func:`rvd.integrators.propagate`) for the exact zero-order hold,
   and the textbook closed-form CW transition matrix (Vallado 2013, Eq. 6-66 form, mapped into
   Henderson's LVLH) for :math:`\Phi`.
-* Henderson (2.20) written out by hand for :func:`cw_matrices`.
+* Henderson (2.20) written out by hand for :func:`rvd.dynamics.relative_motion.cw_matrices`.
 * Three solvers (HiGHS simplex through scipy and casadi, Clarabel interior point through cvxpy)
   on the same LP.
 * Double integrator (the :math:`n \to 0` limit), rest to rest over ``D`` in ``T`` with
@@ -40,9 +40,9 @@ import pytest
 from references import cw_stm_closed_form
 from scipy.linalg import expm
 
-from rvd.approach import convex as cv
 from rvd.dynamics import relative_motion as rm
 from rvd.integrators import propagate
+from tests.oracles import convex as cv
 
 # Test-case numbers (not library constants): the V-bar approach of the issue, 400 km circular.
 MU = 3.986004418e14
@@ -113,7 +113,7 @@ def assert_consistent(problem, sol, rtol_state=1e-7):
 
 @pytest.mark.parametrize("h", [27.0, 600.0])
 def test_zoh_discretization_matches_cvodes(h):
-    A, B = cv.cw_matrices(N_MEAN)
+    A, B = rm.cw_matrices(N_MEAN)
     phi, gamma = cv.zoh_discretization(A, B, h)
     rng = np.random.default_rng(3)
     f = rm.cw_autonomous_function()
@@ -126,7 +126,7 @@ def test_zoh_discretization_matches_cvodes(h):
 
 
 def test_zoh_phi_matches_closed_form_cw_stm_and_flipped_coriolis_fails():
-    A, B = cv.cw_matrices(N_MEAN)
+    A, B = rm.cw_matrices(N_MEAN)
     h = 900.0
     phi, _ = cv.zoh_discretization(A, B, h)
     ref = cw_stm_closed_form(N_MEAN, h)
@@ -139,7 +139,7 @@ def test_zoh_phi_matches_closed_form_cw_stm_and_flipped_coriolis_fails():
 
 
 def test_cw_matrices_match_henderson_2_20_and_flipped_coriolis_differs():
-    A, B = cv.cw_matrices(N_MEAN)
+    A, B = rm.cw_matrices(N_MEAN)
     A_ref, B_ref = cw_hand(N_MEAN)
     # exact up to rounding: the Jacobian entries are the products 2n, n*n, 3*n*n themselves
     np.testing.assert_allclose(A, A_ref, rtol=1e-15, atol=0)
@@ -177,7 +177,7 @@ def test_fuel_l1_lp_agrees_across_scipy_cvxpy_casadi_on_vbar():
 
 def test_waypoints_and_box_are_honoured_by_every_solver():
     box = ([-1100.0, -1.0, -30.0, -2.0, -2.0, -2.0], [0.0, 1.0, 30.0, 2.0, 2.0, 2.0])
-    A, B = cv.cw_matrices(N_MEAN)
+    A, B = rm.cw_matrices(N_MEAN)
     p = cv.ConvexProblem(A, B, T_VBAR, 30, X0_VBAR, XF_VBAR, UMAX_VBAR, "per-axis", "fuel-l1",
                          waypoints=((10, [-700.0, 0.0, 10.0], None),
                                     (20, [-300.0, 0.0, 0.0], [0.2, 0.0, 0.0])),

@@ -8,7 +8,12 @@ solver picked by problem class.
   invariant, so its exact zero-order-hold discretization (Van Loan) has no discretization
   error and, with the states eliminated, is the smallest LP; the time-varying linear model
   takes Radau collocation. Both go to HiGHS.
-* **Everything else** (norm thrust limits and the L2 objective, corridor constraints, the
+* **SOCP**: the same linear dynamics with norm thrust limits or the L2 fuel objective
+  (:math:`\sigma \ge \|a\|`) and approach cones (:math:`\|r-a\| \le (r-a)\cdot\hat e /
+  \cos\alpha`) as the only corridor rows: second-order cones, solved exactly by Clarabel
+  (exact ZOH for CW without corridor rows, else Radau, whose optimum then equals Radau + IPOPT
+  on the same NLP).
+* **Everything else** (keep-out zones, closing-speed and plume rows are non-convex, the
   nonlinear model, a free final time): Radau collocation (the file's ``degree``, default 3)
   with IPOPT.
 
@@ -36,6 +41,18 @@ def _is_lp_or_qp(problem: Problem, method: str) -> bool:
             and (method != "exact-zoh" or problem.horizon.control == "zoh"))
 
 
+#: constraint kinds that are second-order cones in the state (convex)
+CONIC_CONSTRAINTS = ("approach-cone",)
+
+
+def _is_socp(problem: Problem) -> bool:
+    """Linear dynamics, fixed horizon, convex (conic) rows only, a conic objective."""
+    linear = problem.model == "cw" or problem.model == "linear"
+    return (linear and not problem.horizon.free
+            and all(c.kind in CONIC_CONSTRAINTS for c in problem.constraints)
+            and set(problem.objective_weights) <= {"fuel-l1", "fuel-l2", "energy"})
+
+
 def resolve(problem: Problem) -> tuple[Problem, str]:
     """``problem`` with ``method`` and ``solver`` resolved, and why they were chosen."""
     hz = problem.horizon
@@ -44,8 +61,8 @@ def resolve(problem: Problem) -> tuple[Problem, str]:
         return problem, "method and solver as given"
     reasons = []
     if method == AUTO:
-        if _is_lp_or_qp(problem, "exact-zoh" if problem.model == "cw" else "radau") \
-                and problem.model == "cw" and hz.control == "zoh":
+        if (problem.model == "cw" and hz.control == "zoh" and not problem.constraints
+                and (_is_lp_or_qp(problem, "exact-zoh") or _is_socp(problem))):
             method = "exact-zoh"
             reasons.append("CW with held thrust is linear time-invariant: exact ZOH (no "
                            "discretization error)")
@@ -58,6 +75,13 @@ def resolve(problem: Problem) -> tuple[Problem, str]:
             kind = "QP" if "energy" in problem.objective_weights else "LP"
             reasons.append(f"linear rows and a {'quadratic' if kind == 'QP' else 'linear'} "
                            f"objective: an {kind} for HiGHS")
+        elif _is_socp(problem):
+            solver = "clarabel"
+            cones = ["thrust norm"] if (problem.thrust_limit == "norm"
+                                        or "fuel-l2" in problem.objective_weights) else []
+            cones += sorted({c.kind for c in problem.constraints})
+            reasons.append(f"linear dynamics with second-order cones ({', '.join(cones)}): an "
+                           "SOCP for Clarabel")
         else:
             solver = "ipopt"
             why = _nonlinear_reason(problem)

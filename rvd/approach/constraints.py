@@ -208,6 +208,13 @@ class ApproachCone(PathConstraint):
         return approach_cone_margin(q["r_ct_lvlh"], g["apex_m"], g["axis"],
                                     g["half_angle_rad"], eps)
 
+    def cone(self, q, g, tightening=0.0):
+        r"""The constraint as a second-order cone :math:`\|v\| \le t`:
+        :math:`\|r - a\| \le ((r - a)\cdot\hat e - \delta) / \cos\alpha` (convex for
+        :math:`\alpha < 90^\circ`; ``tightening`` :math:`\delta \ge 0` moves it inward)."""
+        d = q["r_ct_lvlh"] - g["apex_m"]
+        return (ca.dot(d, g["axis"]) - tightening) / ca.cos(g["half_angle_rad"]), d
+
 
 @dataclass(frozen=True)
 class KeepOutSphere(PathConstraint):

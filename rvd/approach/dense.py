@@ -41,7 +41,7 @@ from rvd.approach.constraints import PathConstraint
 # The private helpers keep the dense flight on exactly the recipe of propagate/
 # truth_step_function (signature check, Adams-Moulton CVODES), so that its node states are
 # those of verify.
-from rvd.integrators import _CVODES_METHOD, _check_dynamics
+from rvd.integrators import CVODES_METHOD, check_dynamics
 
 __all__ = ["INTERPOLATIONS", "DenseTrajectory", "dense_margins", "distance_to_ellipsoid",
            "fly_dense"]
@@ -93,7 +93,7 @@ def _linear_control_dynamics(truth: ca.Function) -> ca.Function:
     """Truth dynamics with a control linear in time over one interval: x = (x_truth, s),
     u = (a_start, a_end), p = (p_truth, h), a(s) = a_start + (a_end - a_start) s / h
     (s: time since the interval's start; the form of ``solve._truth_with_linear_control``)."""
-    nx, nu, n_p = _check_dynamics(truth)
+    nx, nu, n_p = check_dynamics(truth)
     x = ca.SX.sym("x_truth_s", nx + 1)
     u = ca.SX.sym("a_start_end", 2 * nu)
     p = ca.SX.sym("p_truth_h", n_p + 1)
@@ -113,11 +113,11 @@ def _dense_step_function(f: ca.Function, points_per_interval: int, rtol: float,
 
     as :func:`rvd.integrators.truth_step_function`, with an output grid.
     ``(x0, u, p, h) -> x_grid`` (nx, m + 1)."""
-    nx, nu, n_p = _check_dynamics(f)
+    nx, nu, n_p = check_dynamics(f)
     m = int(points_per_interval)
     tout = [j / (m + 1) for j in range(1, m + 1)] + [1.0]
     opts = {"reltol": float(rtol), "abstol": float(atol), "max_num_steps": _MAX_NUM_STEPS,
-            "linear_multistep_method": _CVODES_METHOD}
+            "linear_multistep_method": CVODES_METHOD}
     integ, error = None, None
     for sym in (ca.SX, ca.MX):
         x = sym.sym("x", nx)
@@ -192,7 +192,7 @@ def fly_dense(truth: ca.Function, x0: np.ndarray, t_nodes: np.ndarray, accel: np
         ValueError: a bad argument (the message names it).
         RuntimeError: CVODES failed (the message gives the interval) or a state is not finite.
     """
-    nx, nu, n_p = _check_dynamics(truth)
+    nx, nu, n_p = check_dynamics(truth)
     if interpolation not in INTERPOLATIONS:
         raise ValueError(f"interpolation must be one of {list(INTERPOLATIONS)}; "
                          f"got {interpolation!r}")

@@ -26,6 +26,7 @@ applied specific force :math:`a` [m/s^2, LVLH] is a linear map of it:
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
@@ -38,8 +39,9 @@ from rvd.approach.problem import Problem
 from rvd.dynamics import relative_motion as rm
 from rvd.errors import InputError
 from rvd.integrators import propagate
+from rvd.model import ModelDescription
 from rvd.orbit import Ephemeris, mean_motion, state_from_elements
-from rvd.transcription import FreeTime, NLPBuilder, Trajectory, transcribe
+from rvd.transcription import FreeTime, NLPBuilder, Trajectory, method_from, transcribe
 
 #: Relative tolerance on times (waypoints on nodes, constraint windows).
 TIME_TOL = 1e-9
@@ -52,33 +54,54 @@ TIME_TOL = 1e-9
 
 @dataclass(frozen=True)
 class ApproachModel:
-    """The dynamics of one problem, in the ``f(x, a_cmd_lvlh, p)`` form.
-
-    ``x`` is ``x_ct_lvlh`` (6) for CW, else the 13-state augmented vector; ``truth`` is the
-    exact nonlinear model (2.9) in the problem's gravity field, always 13 states, used to
-    verify a solution.
+    """The dynamics of one problem: its :class:`~rvd.model.ModelDescription` (``f(x,
+    a_cmd_lvlh, p)`` with named blocks: ``r_ct_lvlh``, ``v_ct_lvlh``, and for the 13-state
+    forms ``r_tgt_eci``, ``v_tgt_eci``, ``greenwich_angle``), the parameter values (an array,
+    or ``p(t)`` for the time-varying reference quantities) and the truth model (the exact
+    nonlinear form (2.9) in the problem's gravity field, 13 states) a solution is verified on.
     """
 
     problem: Problem
     field: gravity.GravityField
-    f: ca.Function
+    description: ModelDescription
     p: object  # parameter values (array), or p(t) for time-varying reference quantities
     x0: np.ndarray
     x_tgt0_eci: np.ndarray
     mean_motion: float
-    truth: ca.Function
+    truth_model: ModelDescription
+
+    @property
+    def f(self) -> ca.Function:
+        return self.description.f
+
+    @property
+    def truth(self) -> ca.Function:
+        """The exact nonlinear relative motion (2.9), 13 states, a solution is verified on."""
+        return self.truth_model.f
 
     @property
     def nx(self) -> int:
-        return int(self.f.size1_in(0))
+        return self.description.nx
 
     @property
-    def augmented(self) -> bool:
-        return self.nx == 13
+    def carries_target(self) -> bool:
+        """The target's inertial state rides along in x (free final time)."""
+        d = self.description
+        return d.has("r_tgt_eci") and d.vector_of("r_tgt_eci") == "x"
+
+    def state(self, **blocks) -> np.ndarray:
+        """A state vector from blocks by name (missing blocks: nan, i.e. free)."""
+        x = np.full(self.nx, np.nan)
+        for name, value in blocks.items():
+            x[self.description.slice(name)] = value
+        return x
 
     def truth_x0(self) -> np.ndarray:
-        rel0 = np.r_[self.problem.initial_position_m, self.problem.initial_velocity_m_s]
-        return np.r_[rel0, self.x_tgt0_eci, 0.0]
+        prob = self.problem
+        return self.truth_model.pack("x", {
+            "r_ct_lvlh": prob.initial_position_m, "v_ct_lvlh": prob.initial_velocity_m_s,
+            "r_tgt_eci": self.x_tgt0_eci[0:3], "v_tgt_eci": self.x_tgt0_eci[3:6],
+            "greenwich_angle": 0.0})
 
     def target_trajectory(self, t_grid) -> np.ndarray:
         """Target inertial state and Greenwich angle (7) at ``t_grid`` (CVODES truth)."""
@@ -96,16 +119,20 @@ def _field(gravity_name: str, degree: int | None) -> gravity.GravityField:
 
 
 @functools.lru_cache(maxsize=32)
-def _dynamics(model: str, free: bool, gravity_name: str, degree: int | None):
-    """The (cached) Functions of one model: f(x, u, p) (None for time-varying models, built
-    with their ephemeris) and the truth model."""
+def _models(model: str, free: bool, gravity_name: str, degree: int | None):
+    """The (cached) model description of a problem class and its truth model.
+
+    CW: (2.20) with the mean motion as parameter. Free final time: the 13-state augmented
+    form (the target orbit rides along in the state). Fixed final time: the 6-state form whose
+    reference-orbit quantities (LVLH frame, rates, gravity gradient) are time-varying
+    parameters (so the linear model (2.15) transcribes to an LP/QP)."""
     field = _field(gravity_name, degree)
-    truth = rm.augmented_function("nonlinear", field)
+    truth = rm.augmented_model("nonlinear", field)
     if model == "cw":
-        return rm.cw_autonomous_function(), truth
+        return rm.cw_model(), truth
     if free:
-        return rm.augmented_function(model, field), truth
-    return None, truth
+        return rm.augmented_model(model, field), truth
+    return rm.reference_parameter_model(model, field), truth
 
 
 def build_model(problem: Problem) -> ApproachModel:
@@ -115,58 +142,23 @@ def build_model(problem: Problem) -> ApproachModel:
                                  tgt.raan_rad, tgt.arg_perigee_rad, tgt.true_anomaly_rad,
                                  field.mu)
     n = mean_motion(tgt.semi_major_axis_m, field.mu)
-    rel0 = np.r_[problem.initial_position_m, problem.initial_velocity_m_s]
-    f, truth = _dynamics(problem.model, problem.horizon.free, tgt.gravity, tgt.gravity_degree)
-    if problem.model == "cw":
-        p, x0 = np.array([n]), rel0
-    elif problem.horizon.free:
-        # free final time: the target orbit rides along in the state (13 states)
-        p, x0 = np.zeros(0), np.r_[rel0, x_tgt0, 0.0]
+    description, truth = _models(problem.model, problem.horizon.free, tgt.gravity,
+                                 tgt.gravity_degree)
+    rel0 = {"r_ct_lvlh": problem.initial_position_m, "v_ct_lvlh": problem.initial_velocity_m_s}
+    if description.has("n"):
+        p = description.pack("p", {"n": n})
+    elif description.time_varying_parameters:
+        p = rm.reference_parameters(problem.model, field, Ephemeris(field, x_tgt0))
     else:
-        # fixed final time: the target orbit is a known function of time, so its LVLH frame,
-        # rates and gravity gradient enter as time-varying parameters (6 states; the
-        # linear model (2.15) then transcribes to an LP/QP)
-        f, p = _time_varying_dynamics(problem.model, field, Ephemeris(field, x_tgt0))
-        x0 = rel0
-    return ApproachModel(problem=problem, field=field, f=f, p=p, x0=x0, x_tgt0_eci=x_tgt0,
-                         mean_motion=n, truth=truth)
-
-
-@functools.lru_cache(maxsize=16)
-def _tv_functions(model: str, field: gravity.GravityField):
-    """Cached ``f(x_ct_lvlh, a_cmd_lvlh, p)`` of a time-varying model and the reference
-    Function that supplies ``p``."""
-    x = ca.SX.sym("x_ct_lvlh", 6)
-    a = ca.SX.sym("a_cmd_lvlh", 3)
-    ref = rm.reference_function(field)
-    if model == "linear":
-        p = ca.SX.sym("p_ref_lvlh", 15)
-        xdot = rm.linear_function()(x, a, ca.reshape(p[0:9], 3, 3), p[9:12], p[12:15])
-    else:
-        p = ca.SX.sym("x_tgt_eci_greenwich", 7)
-        xdot = rm.relative_function("nonlinear", field)(x, a, p[0:6], p[6])[0]
-    f = ca.Function(f"rvd_rel_{model}_{field.c_name}_tv_xdot", [x, a, p], [xdot],
-                    ["x", "u", "p"], ["xdot"])
-    return f, ref
-
-
-def _time_varying_dynamics(model: str, field: gravity.GravityField, ephemeris: Ephemeris):
-    """``f(x_ct_lvlh, a_cmd_lvlh, p)`` with the reference-orbit quantities in ``p``, and the
-    callable ``p(t)`` that supplies them from the target ephemeris.
-
-    ``"linear"``: p = (px_lvlh (9, column-major), omega_lvlh, omegadot_lvlh), Henderson
-    (2.15); ``"nonlinear"``: p = (x_tgt_eci, greenwich_angle), the exact form (2.9)."""
-    f, ref = _tv_functions(model, field)
-    if model == "linear":
-        def p_of_t(t):
-            state = ephemeris.state(t)
-            _, omega, omega_dot, _, _, px = ref(state[0:6], state[6])
-            return np.r_[np.asarray(px).ravel(order="F"), np.asarray(omega).ravel(),
-                         np.asarray(omega_dot).ravel()]
-    else:
-        def p_of_t(t):
-            return ephemeris.state(t)
-    return f, p_of_t
+        p = np.zeros(description.n_p)
+    model = ApproachModel(problem=problem, field=field, description=description, p=p,
+                          x0=np.zeros(description.nx), x_tgt0_eci=x_tgt0, mean_motion=n,
+                          truth_model=truth)
+    extra = {}
+    if model.carries_target:
+        extra = {"r_tgt_eci": x_tgt0[0:3], "v_tgt_eci": x_tgt0[3:6], "greenwich_angle": 0.0}
+    object.__setattr__(model, "x0", model.state(**rel0, **extra))
+    return model
 
 
 # --------------------------------------------------------------------------------------------
@@ -246,6 +238,16 @@ class ApproachOCP:
     #: per range-gated constraint index: (activation parameter name, point indices)
     gates: dict = field(default_factory=dict)
     _geometry: dict = field(default_factory=dict)
+    _exprs: dict = field(default_factory=dict)
+    #: the objective J = sum_k w_k J_k in physical units (unscaled)
+    objective_value: object = None
+
+    def expr(self, key, make):
+        """An expression of the built NLP made once (``make()``) and kept, so that
+        :meth:`NLPBuilder.value` evaluates it with one cached Function on every solve."""
+        if key not in self._exprs:
+            self._exprs[key] = make()
+        return self._exprs[key]
 
     @property
     def duration_guess(self) -> float:
@@ -281,16 +283,16 @@ class ApproachOCP:
         for c in problem.constraints:
             if c.enforce == "dense":
                 b.set_parameter(f"constraint[{c.index}].tightening", 0.0)
-        x_final = np.full(model.nx, np.nan)
-        x_final[0:6] = np.r_[problem.final_position_m, problem.final_velocity_m_s]
-        grid.set_boundary(model.x0, x_final)
+        grid.set_boundary(model.x0, _final_state(model))
         x_guess = guess_function(model, guess or problem.initial_guess, T, self.traj.N, warm)
         grid.set_guess(x_guess, _control_guess(ctrl), T_num=T)
         self.problem, self.model, self.ctrl = problem, model, ctrl
 
     def quantities(self, x, w) -> dict:
         """The named quantities a constraint or cost may ask for at a point."""
-        return {"r_ct_lvlh": x[0:3], "v_ct_lvlh": x[3:6], "a_cmd_lvlh": self.ctrl.accel(w)}
+        d = self.model.description
+        return {"r_ct_lvlh": d.get("r_ct_lvlh", x=x), "v_ct_lvlh": d.get("v_ct_lvlh", x=x),
+                "a_cmd_lvlh": None if w is None else self.ctrl.accel(w)}
 
     def geometry(self, c) -> dict:
         """Constraint ``c``'s geometry parameters (symbols), by field name."""
@@ -315,12 +317,13 @@ def scales(problem: Problem, n: float) -> tuple[float, float]:
 
 
 def _state_scale(model: ApproachModel, range_scale: float, velocity_scale: float) -> np.ndarray:
-    rel = [range_scale] * 3 + [velocity_scale] * 3
-    if not model.augmented:
-        return np.array(rel)
-    a = model.problem.target.semi_major_axis_m
-    v = math.sqrt(model.field.mu / a)
-    return np.array(rel + [a] * 3 + [v] * 3 + [1.0])
+    """Variable scales by block: the problem's range and speed for the relative state, the
+    orbit's radius and circular speed for the target's inertial state."""
+    scales = {"r_ct_lvlh": range_scale, "v_ct_lvlh": velocity_scale}
+    if model.carries_target:
+        a = model.problem.target.semi_major_axis_m
+        scales.update(r_tgt_eci=a, v_tgt_eci=math.sqrt(model.field.mu / a), greenwich_angle=1.0)
+    return model.description.scale_vector("x", scales)
 
 
 def guess_function(model: ApproachModel, kind: str, T: float, n_points: int, warm=None):
@@ -329,7 +332,8 @@ def guess_function(model: ApproachModel, kind: str, T: float, n_points: int, war
     target part from the target's propagated orbit."""
     prob = model.problem
     r0, rf = np.asarray(prob.initial_position_m), np.asarray(prob.final_position_m)
-    x_rel0 = model.x0[0:6]
+    d = model.description
+    x_rel0 = np.r_[d.get("r_ct_lvlh", x=model.x0), d.get("v_ct_lvlh", x=model.x0)]
     if warm is not None:
         t_w = np.asarray(warm["t_s"], float)
         xw = np.hstack([np.asarray(warm["position_m"]), np.asarray(warm["velocity_m_s"])])
@@ -340,9 +344,7 @@ def guess_function(model: ApproachModel, kind: str, T: float, n_points: int, war
     elif kind == "cw-natural":
         from scipy.linalg import expm
 
-        from rvd.approach.convex import cw_matrices
-
-        A = cw_matrices(model.mean_motion)[0]
+        A = rm.cw_matrices(model.mean_motion)[0]
 
         def relative(t):
             return expm(A * t) @ x_rel0
@@ -357,7 +359,7 @@ def guess_function(model: ApproachModel, kind: str, T: float, n_points: int, war
             s = min(max(t / T, 0.0), 1.0)
             return np.r_[_detour(r0 + (rf - r0) * s, rf - r0, keep_out), v_line]
 
-    if not model.augmented:
+    if not model.carries_target:
         return relative
     t_dense = np.linspace(0.0, T, max(4 * n_points, 16) + 1)
     tgt = model.target_trajectory(t_dense)
@@ -420,6 +422,12 @@ def structure_key(problem: Problem) -> tuple:
     )
 
 
+def _final_state(model: ApproachModel) -> np.ndarray:
+    """The fixed final state (the relative blocks; the rest free)."""
+    prob = model.problem
+    return model.state(r_ct_lvlh=prob.final_position_m, v_ct_lvlh=prob.final_velocity_m_s)
+
+
 def _control_guess(ctrl: ControlModel) -> np.ndarray:
     u_guess = np.where(ctrl.w_lb >= 0, 1e-3 * ctrl.max_accel, 0.0)
     if ctrl.kind == "l2":
@@ -462,7 +470,13 @@ def build_ocp(problem: Problem, *, warm=None, guess: str | None = None,
     Parameters of the built NLP (re-set by :meth:`ApproachOCP.update`): the horizon length
     (fixed final time), the target's mean motion (CW) or the reference-orbit quantities at
     every point (time-varying models), the thrust limit, every constraint's geometry and the
-    waypoints' states; boundary states and control limits are bounds."""
+    waypoints' states; boundary states and control limits are bounds. ``"auto"`` method and
+    solver are resolved first (:mod:`rvd.approach.auto`)."""
+    from rvd.approach.auto import resolve
+
+    if solver is not None and problem.solver == "auto":
+        problem = dataclasses.replace(problem, solver=solver)
+    problem = resolve(problem)[0]
     model = build_model(problem)
     ctrl = control_model(problem)
     hz = problem.horizon
@@ -480,8 +494,7 @@ def build_ocp(problem: Problem, *, warm=None, guess: str | None = None,
     f_w = controlled_dynamics(model, ctrl)
     x_scale = _state_scale(model, range_scale, velocity_scale)
     u_scale = np.full(ctrl.nw, ctrl.max_accel)
-    x_final = np.full(model.nx, np.nan)
-    x_final[0:6] = np.r_[problem.final_position_m, problem.final_velocity_m_s]
+    x_final = _final_state(model)
     x_guess = guess_function(model, guess or problem.initial_guess, T_len, N, warm)
     reference_points: list = []
     if hz.free:
@@ -511,10 +524,11 @@ def build_ocp(problem: Problem, *, warm=None, guess: str | None = None,
     # smallest and fastest form); fatrop needs the stagewise structure.
     condensed = (hz.method == "exact-zoh" and not problem.constraints
                  and solver != "fatrop")
+    scheme = method_from(hz.method, degree=hz.degree, integrator=hz.integrator,
+                         substeps=hz.substeps)
     traj = transcribe(
-        builder, f_w, method=hz.method, N=N, T=T, T_guess=T_len, x_scale=x_scale,
-        u_scale=u_scale, p=p, degree=hz.degree, control=hz.control, integrator=hz.integrator,
-        n_substeps=hz.substeps, x_guess=x_guess, u_guess=_control_guess(ctrl),
+        builder, f_w, method=scheme, N=N, T=T, T_guess=T_len, x_scale=x_scale,
+        u_scale=u_scale, p=p, control=hz.control, x_guess=x_guess, u_guess=_control_guess(ctrl),
         u_lb=ctrl.w_lb, u_ub=ctrl.w_ub, x_initial=model.x0, x_final=x_final,
         layout="condensed" if condensed else "stagewise",
     )
@@ -541,15 +555,15 @@ def _add_thrust_limits(ocp: ApproachOCP) -> None:
     for k, w in enumerate(ocp.traj.U):
         stage = k  # U[k] is a stage-k quantity (node N for linear controls)
         a = ctrl.accel(w)
-        if ctrl.kind == "l2":
-            # sigma^2 >= a.a with 0 <= sigma <= a_max: degenerate on coast arcs (IPOPT needs
-            # ~100 iterations), but the smoothed sigma >= sqrt(a.a + eps^2) - eps is worse:
-            # its 1/eps curvature at a = 0 stalls IPOPT for any eps small enough to be exact.
-            b.constraint(w[3] ** 2 - ca.dot(a, a), lb=0.0, ub=math.inf, group="thrust-norm",
-                         stage=stage, time=ocp.traj.t[k], scale=a2)
-        else:
-            b.constraint(a_max**2 - ca.dot(a, a), lb=0.0, ub=math.inf, group="thrust-norm",
-                         stage=stage, time=ocp.traj.t[k], scale=a2)
+        # the cone ||a|| <= sigma (L2) or ||a|| <= a_max (norm limit); NLP solvers see
+        # sigma^2 >= a.a with 0 <= sigma <= a_max: degenerate on coast arcs (IPOPT needs
+        # ~100 iterations), but the smoothed sigma >= sqrt(a.a + eps^2) - eps is worse: its
+        # 1/eps curvature at a = 0 stalls IPOPT for any eps small enough to be exact. A conic
+        # solver (Clarabel) takes the exact cone.
+        t = w[3] if ctrl.kind == "l2" else a_max
+        b.second_order_cone(t, a, nlp_form=t**2 - ca.dot(a, a), group="thrust-norm",
+                            stage=stage, time=ocp.traj.t[k], scale=a2,
+                            cone_scale=ctrl.max_accel)
 
 
 def _add_waypoints(ocp: ApproachOCP) -> None:
@@ -567,11 +581,12 @@ def _add_waypoints(ocp: ApproachOCP) -> None:
         x = traj.X[k]
         group = f"waypoint[{wp.index}]"
         r_wp = b.parameter(f"{group}.position_m", 3, value=wp.position_m)
-        b.constraint(x[0:3] - r_wp, group=group, stage=k, time=traj.t[k],
+        q = ocp.quantities(x, None)
+        b.constraint(q["r_ct_lvlh"] - r_wp, group=group, stage=k, time=traj.t[k],
                      scale=ocp.range_scale)
         if wp.velocity_m_s is not None:
             v_wp = b.parameter(f"{group}.velocity_m_s", 3, value=wp.velocity_m_s)
-            b.constraint(x[3:6] - v_wp, group=group, stage=k, time=traj.t[k],
+            b.constraint(q["v_ct_lvlh"] - v_wp, group=group, stage=k, time=traj.t[k],
                          scale=ocp.velocity_scale)
 
 
@@ -580,7 +595,7 @@ def _scale_of(ocp: ApproachOCP, c) -> float:
             "accel": ocp.ctrl.max_accel}[c.scale_kind]
 
 
-def _points_of(ocp: ApproachOCP, c) -> list[int]:
+def constraint_points(ocp: ApproachOCP, c) -> list[int]:
     """Indices of the trajectory points where ``c`` is enforced (its time window; never the
     fixed initial state, checked before the solve)."""
     T = ocp.duration_guess
@@ -602,7 +617,7 @@ def _add_path_constraints(ocp: ApproachOCP) -> None:
     eps_a = 1e-9 * ocp.ctrl.max_accel
     for c in ocp.problem.constraints:
         g = ocp.geometry(c)
-        points = _points_of(ocp, c)
+        points = constraint_points(ocp, c)
         big = 0.0
         if c.range_gated:
             # Range-gated rows exist at every point of the window, each relaxed by an
@@ -619,35 +634,32 @@ def _add_path_constraints(ocp: ApproachOCP) -> None:
                  if c.enforce == "dense" else 0.0)
         for j, i in enumerate(points):
             pt = traj.points[i]
-            margin = c.margin(ocp.quantities(pt.x, pt.u), g, ocp.eps, eps_a) - delta
+            q = ocp.quantities(pt.x, pt.u)
+            margin = c.margin(q, g, ocp.eps, eps_a) - delta
             if c.range_gated:
                 margin = margin + (1.0 - s_act[j]) * big
-            b.constraint(margin, lb=0.0, ub=math.inf, group=c.label, stage=pt.stage,
-                         time=pt.time, scale=_scale_of(ocp, c))
+            # tightened by eps like the smoothed NLP form, so that the conic solver's
+            # feasibility tolerance does not show as a (sub-micrometre) violation
+            cone = c.cone(q, g, delta + ocp.eps) if hasattr(c, "cone") else None
+            if cone is not None:
+                # the exact second-order cone for a conic solver; NLP solvers get the margin
+                b.second_order_cone(*cone, nlp_form=margin, group=c.label, stage=pt.stage,
+                                    time=pt.time, scale=_scale_of(ocp, c))
+            else:
+                b.constraint(margin, lb=0.0, ub=math.inf, group=c.label, stage=pt.stage,
+                             time=pt.time, scale=_scale_of(ocp, c))
 
 
 def objective_terms(ocp: ApproachOCP) -> dict[str, tuple]:
-    """Each objective term as (physical expression, reference size for scaling)."""
-    ctrl, traj = ocp.ctrl, ocp.traj
-    T = ocp.duration_guess
-    fuel_ref = max(ocp.velocity_scale, 1e-6)
-    terms = {}
-    for kind in ocp.problem.objective_weights:
-        if kind in ("fuel-l1", "fuel-l2"):
-            terms[kind] = (traj.quadrature(lambda x, w: ctrl.fuel_rate(w)), fuel_ref)
-        elif kind == "energy":
-            terms[kind] = (traj.quadrature(lambda x, w: ca.sumsqr(ctrl.accel(w))),
-                           fuel_ref**2 / T)
-        elif kind == "time":
-            terms[kind] = (traj.T, T)
-    return terms
+    """Each objective term as (physical expression, reference size for scaling), by kind."""
+    return {term.kind: term.expression(ocp) for term in ocp.problem.objective_terms}
 
 
 def _add_objective(ocp: ApproachOCP) -> None:
     r"""Minimize :math:`J = \sum_k w_k J_k` in physical units (m/s, m^2/s^3, s), scaled by
     :math:`\sum_k w_k J_k^{ref}` so the solver sees an O(1) objective."""
-    weights = ocp.problem.objective_weights
-    terms = objective_terms(ocp)
-    total = sum(weights[k] * terms[k][0] for k in weights)
-    ref = sum(weights[k] * terms[k][1] for k in weights)
+    parts = [(term.weight, *term.expression(ocp)) for term in ocp.problem.objective_terms]
+    total = sum(w * expr for w, expr, _ in parts)
+    ref = sum(w * size for w, _, size in parts)
+    ocp.objective_value = total
     ocp.builder.minimize(total, scale=ref)

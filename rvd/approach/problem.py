@@ -83,6 +83,13 @@ class Problem:
     velocity_tolerance_m_s: float = 1e-2
 
     @property
+    def objective_terms(self) -> tuple:
+        """The objective as typed terms (:mod:`rvd.approach.objectives`)."""
+        from rvd.approach.objectives import terms_from_weights
+
+        return terms_from_weights(self.objective_weights)
+
+    @property
     def objective_kind(self) -> str:
         if len(self.objective_weights) == 1:
             return next(iter(self.objective_weights))

@@ -148,8 +148,10 @@ def verify(model: ocp_mod.ApproachModel, t: np.ndarray, accel: np.ndarray,
     traj = fly_dense(model.truth, model.truth_x0(), np.asarray(t, float), accel, interpolation,
                      points_per_interval=points_per_interval, rtol=1e-10, atol=1e-9)
     x_end = traj.x[-1]
-    miss_r = float(np.linalg.norm(x_end[0:3] - np.asarray(prob.final_position_m)))
-    miss_v = float(np.linalg.norm(x_end[3:6] - np.asarray(prob.final_velocity_m_s)))
+    d = model.truth_model
+    miss_r = float(np.linalg.norm(d.get("r_ct_lvlh", x=x_end) - np.asarray(prob.final_position_m)))
+    miss_v = float(np.linalg.norm(d.get("v_ct_lvlh", x=x_end)
+                                  - np.asarray(prob.final_velocity_m_s)))
     return {
         "model": f"nonlinear (2.9), {model.field.name} gravity, CVODES rtol 1e-10",
         "terminal_position_miss_m": miss_r,
@@ -189,18 +191,19 @@ def constraint_margins(ocp: ocp_mod.ApproachOCP, w: np.ndarray) -> dict[str, dic
     for c in ocp.problem.constraints:
         g = ocp.geometry(c)
         exprs, times = [], []
-        for i in ocp_mod._points_of(ocp, c):
+        for i in ocp_mod.constraint_points(ocp, c):
             pt = traj.points[i]
             m = c.margin(ocp.quantities(pt.x, pt.u), g, 0.0, 0.0)
             if c.range_gated:
-                d = pt.x[0:3] - g["point_m"]
+                d = ocp.quantities(pt.x, None)["r_ct_lvlh"] - g["point_m"]
                 m = ca.if_else(ca.norm_2(d) <= c.range_m, m, math.inf)
             exprs.append(m)
             times.append(pt.time)
         if not exprs:
             continue
-        values = np.atleast_1d(np.asarray(b.value(ca.vertcat(*exprs), w), float)).ravel()
-        t_vals = np.atleast_1d(np.asarray(b.value(ca.vertcat(*times), w), float)).ravel()
+        pair = ocp.expr(("margins", c.label), lambda e=exprs, t=times: [ca.vertcat(*e),
+                                                                         ca.vertcat(*t)])
+        values, t_vals = (np.atleast_1d(np.asarray(v, float)).ravel() for v in b.value(pair, w))
         k = int(np.argmin(values))
         out[c.label] = {"min_margin": float(values[k]), "unit": c.unit,
                         "at_time_s": float(t_vals[k]), "satisfied": bool(values[k] >= -1e-6)}
@@ -437,8 +440,9 @@ def _gate_points(ocp, ci: int, pts: list[int], w: np.ndarray) -> np.ndarray:
     """Which of a range-gated constraint's points are within 1.05 x its range (5 % catches
     points about to enter)."""
     c = next(c for c in ocp.problem.constraints if c.index == ci)
-    positions = [ocp.traj.points[i].x[0:3] for i in pts]
-    values = np.asarray(ocp.builder.value(ca.horzcat(*positions), w), float).reshape(3, -1)
+    positions = [ocp.quantities(ocp.traj.points[i].x, None)["r_ct_lvlh"] for i in pts]
+    values = np.asarray(ocp.builder.value(ocp.expr(("gate", ci), lambda: ca.horzcat(*positions)),
+                                          w), float).reshape(3, -1)
     return c.inside(values.T, factor=1.05)
 
 
@@ -456,10 +460,14 @@ def _result(ocp, name: str, sol, iters: int, solve_time: float, build_time: floa
     if plume_rounds and status == "optimal":
         message += f" (plume-impingement rows added over {plume_rounds} re-solve(s))"
 
-    t = np.atleast_1d(np.asarray(b.value(ca.vertcat(*traj.t), w), float)).ravel()
-    X = np.asarray(b.value(ca.horzcat(*traj.X), w), float).reshape(ocp.model.nx, -1)
-    A = np.asarray(b.value(ca.horzcat(*[ctrl.accel(u) for u in traj.U]), w),
-                   float).reshape(3, -1).T
+    outputs = ocp.expr("outputs", lambda: [
+        ca.vertcat(*traj.t), ca.horzcat(*traj.X), ca.horzcat(*[ctrl.accel(u) for u in traj.U]),
+        ocp.objective_value])
+    t_v, X_v, A_v, J_v = b.value(outputs, w)
+    t = np.atleast_1d(np.asarray(t_v, float)).ravel()
+    desc = ocp.model.description
+    X = np.asarray(X_v, float).reshape(desc.nx, -1)
+    A = np.asarray(A_v, float).reshape(3, -1).T
     h = np.diff(t)
     dv = delta_v(A, h, problem.thrust_limit, traj.control)
     thresh = 1e-3 * ctrl.max_accel
@@ -469,11 +477,11 @@ def _result(ocp, name: str, sol, iters: int, solve_time: float, build_time: floa
     burn_time = float(np.sum(h[burning]))
     peak = float(np.max(np.linalg.norm(A, axis=1)) if problem.thrust_limit == "norm"
                  else np.max(a_inf))
-    objective = float(b.value(sum(problem.objective_weights[k] * term[0]
-                                  for k, term in ocp_mod.objective_terms(ocp).items()), w))
+    objective = float(J_v)
     result = ApproachResult(
         problem=problem, status=status, message=message, solver=name, return_status=ret,
-        t_s=t, position_m=X[0:3].T.copy(), velocity_m_s=X[3:6].T.copy(), accel_m_s2=A,
+        t_s=t, position_m=X[desc.slice("r_ct_lvlh")].T.copy(),
+        velocity_m_s=X[desc.slice("v_ct_lvlh")].T.copy(), accel_m_s2=A,
         control_interpolation=traj.control, delta_v_m_s=dv, objective=objective,
         iterations=iters, solve_time_s=solve_time, build_time_s=build_time,
         max_constraint_violation=float(max_violation), burn_time_s=burn_time,

@@ -166,6 +166,50 @@ def cw_function(sym=ca.SX) -> ca.Function:
                        ["x_ct_lvlh", "a_cmd_lvlh", "n"], ["xdot_ct_lvlh"])
 
 
+def cw_matrices(n: float) -> tuple[np.ndarray, np.ndarray]:
+    r"""``(A, B)`` of the Clohessy-Wiltshire equations, :math:`\dot x = A x + B a`, at ``n``.
+
+    State ``x_ct_lvlh`` (6,), control ``a_cmd_lvlh`` (3,), Henderson's LVLH (x along V-bar,
+    y = -orbit normal, z toward the Earth centre). Both are ``ca.jacobian`` of
+    :func:`cw_function` (exact: the equations are linear), so the matrices are the equations
+    every other scheme uses, not a second hand-written copy:
+
+    .. math::
+        A = \frac{\partial \dot x}{\partial x} = \begin{bmatrix}
+            0 & I_3 \\
+            \operatorname{diag}(0, -n^2, 3n^2) &
+            \begin{bmatrix} 0 & 0 & 2n \\ 0 & 0 & 0 \\ -2n & 0 & 0 \end{bmatrix}
+        \end{bmatrix},\qquad
+        B = \frac{\partial \dot x}{\partial a} = \begin{bmatrix} 0 \\ I_3 \end{bmatrix}
+
+    Args:
+        n: mean motion of the circular reference orbit [rad/s], finite and >= 0.
+
+    Returns:
+        numpy arrays ``(6, 6)`` and ``(6, 3)``.
+
+    Raises:
+        InputError: ``n`` negative or not finite.
+
+    Source: henderson_1992_nasa_cr185676 Eq. (2.20).
+    """
+    try:
+        n_value = float(n)
+    except (TypeError, ValueError):
+        n_value = math.nan
+    if not (math.isfinite(n_value) and n_value >= 0.0):
+        raise InputError(f"mean motion n must be finite and >= 0 [rad/s]; got {n!r}")
+    f = cw_function()
+    x = ca.SX.sym("x_ct_lvlh", 6)
+    a = ca.SX.sym("a_cmd_lvlh", 3)
+    n_sym = ca.SX.sym("n")
+    xdot = f(x, a, n_sym)
+    jac = ca.Function("rvd_cw_matrices", [n_sym], [ca.jacobian(xdot, x), ca.jacobian(xdot, a)],
+                      ["n"], ["A", "B"])
+    A, B = jac(n_value)
+    return np.asarray(ca.densify(A)), np.asarray(ca.densify(B))
+
+
 def linear_function(sym=ca.SX) -> ca.Function:
     """``rvd_rel_linear_xdot``: (x_ct_lvlh, a_cmd_lvlh, px_lvlh, omega_lvlh, omegadot_lvlh)
     -> xdot_ct_lvlh; Henderson (2.15) with the reference quantities as inputs."""

@@ -99,11 +99,13 @@ def exact_zoh_interval(grid: TranscriptionGrid, k: int) -> Interval:
     if callable(grid.p):
         raise InputError("method 'exact-zoh' needs time-invariant dynamics (constant "
                          "parameters); this model's parameters vary with time")
-    if grid._T_stage is not None or (not _is_numeric(grid.T) and not grid.builder_is_parameter(
-            grid.T)):
+    cache = grid.__dict__.setdefault("_exact_zoh_cache", {})
+    if "fixed_T" not in cache:
+        cache["fixed_T"] = grid._T_stage is None and (
+            _is_numeric(grid.T) or grid.builder_is_parameter(grid.T))
+    if not cache["fixed_T"]:
         raise InputError("method 'exact-zoh' needs a fixed final time")
     h = grid.h(k)
-    cache = grid.__dict__.setdefault("_exact_zoh_cache", {})
     if "lti" not in cache:
         cache["lti"] = lti_function(grid.f)
     nx, nu = grid.nx, grid.nu

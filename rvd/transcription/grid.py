@@ -32,43 +32,25 @@ from collections.abc import Callable
 import casadi as ca
 import numpy as np
 
+from rvd import integrators
 from rvd.errors import InputError
 from rvd.transcription.nlp import NLPBuilder
 from rvd.transcription.trajectory import FreeTime
+from rvd.validation import vector
 
 __all__ = ["CONTROLS", "LAYOUTS", "TranscriptionGrid"]
 
 CONTROLS = ("zoh", "linear")
 LAYOUTS = ("stagewise", "compact", "condensed")
 
-_SIGNATURE = "f(x, u, p) -> xdot with dense column x, u, p (u or p may have size 0)"
-
-
 def check_dynamics(f) -> tuple[int, int, int]:
-    """Validate ``f(x, u, p) -> xdot``; return ``(nx, nu, np)``."""
-    if not isinstance(f, ca.Function):
-        raise InputError(f"dynamics must be a casadi.Function {_SIGNATURE}; got {type(f)}")
-    if f.n_in() != 3 or f.n_out() < 1:
-        raise InputError(
-            f"dynamics {f.name()!r} must have 3 inputs (x, u, p) and return xdot first, "
-            f"{_SIGNATURE}; it has inputs {f.name_in()} and outputs {f.name_out()}"
-        )
-    nx = f.numel_in(0)
-    if nx == 0 or f.size_out(0) != (nx, 1) or f.size2_in(0) != 1:
-        raise InputError(
-            f"dynamics {f.name()!r}: x must be a non-empty column and xdot of the same shape "
-            f"({f.size_in(0)} -> {f.size_out(0)})"
-        )
-    return nx, f.numel_in(1), f.numel_in(2)
+    """Validate ``f(x, u, p) -> xdot`` (outputs after xdot allowed: the schemes read the first
+    only); return ``(nx, nu, np)``. :func:`rvd.integrators.check_dynamics` does the checking."""
+    return integrators.check_dynamics(f, extra_outputs=True)
 
 
 def _scale_vector(values, n: int, label: str) -> np.ndarray:
-    arr = np.asarray(values, dtype=float).ravel()
-    if arr.size == 1:
-        arr = np.full(n, float(arr[0]))
-    if arr.size != n or not np.all(np.isfinite(arr) & (arr > 0.0)):
-        raise InputError(f"{label} must be a positive scalar or {n} positive values")
-    return arr
+    return vector(np.asarray(values, dtype=float).ravel(), n, label, positive=True)
 
 
 def _profile(spec, n: int, default: float, label: str) -> Callable[[float], np.ndarray]:

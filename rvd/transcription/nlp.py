@@ -35,6 +35,13 @@ collocation states, slacks) is fatrop's :math:`u_k`, and every other row is fatr
 :math:`c_k`; a row that touches two stages is legal for IPOPT but breaks fatrop, which
 :meth:`NLPBuilder.stage_structure_issues` reports.
 
+**Second-order cones.** :meth:`NLPBuilder.second_order_cone` declares
+:math:`\|v\|_2 \le t` (``t``, ``v`` affine in ``w``). NLP solvers see one smooth row in its
+place (the ``nlp_form`` the caller gives, e.g. :math:`t^2 - v\cdot v \ge 0`); the builder keeps
+``(t, v)`` with that row, so that a conic back-end (:mod:`rvd.transcription.conic`, the
+``Clarabel`` solver object) replaces the row by the exact cone. :meth:`NLPBuilder.conic_issues`
+says why an NLP is not a second-order cone program (empty when it is).
+
 **Diagnosis.** Each constraint row keeps its group name (``"dynamics"``, ``"approach-cone"``),
 stage, time and scale, so that after a solve :meth:`NLPBuilder.violations` and
 :meth:`NLPBuilder.worst_by_group` answer "which group, at what time, by how much" in physical
@@ -53,6 +60,7 @@ import numpy as np
 from rvd.errors import InputError, SolveError
 
 __all__ = [
+    "ConeInfo",
     "NLPBounds",
     "NLPBuilder",
     "NLPSolution",
@@ -100,6 +108,23 @@ class RowInfo(NamedTuple):
     row: int
     scale: float
     continuity: bool
+
+
+class ConeInfo(NamedTuple):
+    r"""One second-order cone :math:`\|v\|_2 \le t` of :meth:`NLPBuilder.second_order_cone`.
+
+    ``row`` is the index, in :meth:`NLPBuilder.nlp`'s ``g``, of the smooth row NLP solvers see
+    in its place; ``t`` (scalar) and ``v`` (column) are the physical expressions given;
+    ``scale`` is their physical size (a conic back-end divides both by it).
+    """
+
+    row: int
+    group: str
+    stage: int
+    time: Any
+    t: Any
+    v: Any
+    scale: float
 
 
 @dataclass(frozen=True)
@@ -150,6 +175,7 @@ class _Constraint:
     order: int
     continuity: bool
     target: str | None = None  # continuity rows: the variable of stage + 1 they close into
+    cone: tuple | None = None  # second-order cone rows: (t, v, scale) of ||v|| <= t
 
 
 @dataclass
@@ -381,6 +407,61 @@ class NLPBuilder:
         )
         self._version += 1
 
+    def second_order_cone(
+        self,
+        t,
+        v,
+        *,
+        nlp_form,
+        group: str,
+        stage: int,
+        time=None,
+        scale=1.0,
+        cone_scale=None,
+    ) -> None:
+        r"""Declare the second-order cone :math:`\|v\|_2 \le t`.
+
+        ``t`` (a scalar) and ``v`` (a column) are physical expressions, affine in the decision
+        variables for a conic solver (any function of the NLP parameters). NLP solvers (IPOPT,
+        fatrop) see one ordinary row :math:`\text{nlp\_form} / \sigma \ge 0` in its place,
+        exactly as :meth:`constraint` would add it (same group, stage, time, scale, position),
+        so :meth:`nlp`, :meth:`rows` and :meth:`violations` do not know the difference. The
+        builder keeps ``(t, v)`` with that row (:meth:`cones`); a conic back-end
+        (:class:`~rvd.transcription.solvers.Clarabel`) replaces the row by the exact cone.
+
+        Args:
+            t, v: physical expressions of the cone :math:`\|v\|_2 \le t`.
+            nlp_form: the scalar physical expression, :math:`\ge 0` where the cone holds, that
+                NLP solvers get (e.g. :math:`t^2 - v\cdot v` with a bound :math:`t \ge 0`
+                elsewhere, or :math:`t - \|v\|_\epsilon`); the caller chooses the form that
+                suits its NLP solver.
+            group, stage, time: as for :meth:`constraint`.
+            scale: :math:`\sigma`, physical size of ``nlp_form`` (as for :meth:`constraint`).
+            cone_scale: physical size of ``t`` and ``v`` (the conic solver sees
+                :math:`\|v / s\| \le t / s`); default ``scale`` (right when ``nlp_form`` has
+                the units of ``t``; for :math:`t^2 - v\cdot v` pass the size of ``t``).
+        """
+        t, v = self._expression(t), self._expression(v)
+        if t.numel() != 1:
+            raise InputError(f"second-order cone of group {group!r}: t must be a scalar, got "
+                             f"{t.shape}")
+        v = ca.vec(v)
+        if v.numel() == 0:
+            raise InputError(f"second-order cone of group {group!r}: v is empty")
+        nlp_form = self._expression(nlp_form)
+        if nlp_form.numel() != 1:
+            raise InputError(f"second-order cone of group {group!r}: nlp_form must be one "
+                             f"scalar row, got {nlp_form.shape}")
+        cone_scale = float(_column(scale, 1, f"cone group {group!r} scale")[0]) \
+            if cone_scale is None else float(cone_scale)
+        if not (math.isfinite(cone_scale) and cone_scale > 0.0):
+            raise InputError(f"second-order cone of group {group!r}: cone_scale must be finite "
+                             f"and positive, got {cone_scale!r}")
+        self.constraint(nlp_form, lb=0.0, ub=math.inf, group=group, stage=stage, time=time,
+                        scale=scale)
+        self._constraints[-1].cone = (t, v, cone_scale)
+        self._version += 1
+
     def continuity(self, target: str, value, *, stage: int, time=None, group="dynamics") -> None:
         r"""Add the gap-closing rows :math:`w_{\text{target}} - \text{value} / s = 0`.
 
@@ -478,6 +559,31 @@ class NLPBuilder:
             for i in range(c.scale.size):
                 out.append(RowInfo(c.group, c.stage, c.time, i, float(c.scale[i]), c.continuity))
         return out
+
+    def cones(self) -> list[ConeInfo]:
+        """The second-order cones of :meth:`second_order_cone`, in the order of their rows."""
+        out: list[ConeInfo] = []
+        row = 0
+        for c in self._assembly()["constraints"]:
+            if c.cone is not None:
+                t, v, scale = c.cone
+                out.append(ConeInfo(row, c.group, c.stage, c.time, t, v, scale))
+            row += c.scale.size
+        return out
+
+    def conic_issues(self, *, first_only: bool = False) -> list[str]:
+        """Why this NLP is not a second-order cone program in ``w`` (empty if it is): see
+        :func:`rvd.transcription.conic.conic_issues`."""
+        from rvd.transcription.conic import conic_issues
+
+        return conic_issues(self, first_only=first_only)
+
+    def conic_form(self):
+        """The NLP as a conic program (:class:`rvd.transcription.conic.ConicForm`), built once;
+        InputError naming the first offending row group if it is not one."""
+        from rvd.transcription.conic import ConicForm
+
+        return ConicForm(self)
 
     def unscale(self, w) -> np.ndarray:
         """Physical values :math:`z = s\\,w` of all variables, in the order of :meth:`nlp`."""
@@ -614,7 +720,8 @@ class NLPBuilder:
 
     def solver(self, spec=None):
         """Build a solver of this NLP once (:class:`rvd.transcription.solvers.BuiltSolver`);
-        ``spec`` is a solver object (``Ipopt()``, ``Fatrop()``, ``Highs()``) or its name."""
+        ``spec`` is a solver object (``Ipopt()``, ``Fatrop()``, ``Highs()``, ``Clarabel()``)
+        or its name."""
         from rvd.transcription.solvers import BuiltSolver, solver_spec
 
         return BuiltSolver(self, solver_spec(spec))
@@ -666,6 +773,12 @@ class NLPBuilder:
                 values[prm.name] = prm.value
             self._derived_at = (self._p_version, self._version)
         return values
+
+    def _expression(self, value):
+        """A CasADi expression of the builder's kind from an expression or numbers."""
+        if isinstance(value, (ca.SX, ca.MX)):
+            return value
+        return self.sym(ca.DM(value))
 
     def _var(self, name: str) -> _Variable:
         try:

@@ -18,55 +18,22 @@ state :math:`q' = l`).
 
 Source: Bock & Plitt, *A multiple shooting algorithm for direct solution of optimal control
 problems*, IFAC 1984; tableaus and RK-Gill: henderson_1992_nasa_cr185676 Appendix A (Gill
-1951, ../shared/equations/henderson.md §8), via :mod:`rvd.integrators`. Deviation: the stage
-controls follow the control parametrisation instead of being held over the step, and the stage
-states are kept for the quadrature.
+1951, ../shared/equations/henderson.md §8), via :func:`rvd.integrators.rk_stages`.
+Deviation: the stage controls follow the control parametrisation instead of being held over
+the step, and the stage states are kept for the quadrature.
 """
 
 from __future__ import annotations
 
 from rvd.errors import InputError
-from rvd.integrators import TABLEAUS, ButcherTableau
+from rvd.integrators import TABLEAUS, rk_stages
 from rvd.transcription.collocation import Interval
 from rvd.transcription.grid import TranscriptionGrid
 from rvd.transcription.trajectory import PathPoint, QuadratureNode
 
-__all__ = ["INTEGRATORS", "multiple_shooting_interval", "rk_stages"]
+__all__ = ["INTEGRATORS", "multiple_shooting_interval"]
 
 INTEGRATORS = ("rk4", "rkg")
-
-
-def rk_stages(xdot, x, control, h, tableau: ButcherTableau):
-    r"""One explicit RK step with a time-varying control; return ``(x_next, stages)``.
-
-    Args:
-        xdot: ``(x, u, c) -> f(x, u, p)`` at fraction ``c`` of the step (the time of the
-            stage, for time-varying parameters).
-        x: state at the start of the step.
-        control: ``c -> u`` at fraction ``c`` of the step (``c`` of the tableau).
-        h: step length [s].
-        tableau: explicit Butcher tableau.
-
-    Returns:
-        The state after the step and the list of ``(c_i, b_i, Y_i, u_i)`` of its stages.
-    """
-    slopes, stages = [], []
-    for i in range(tableau.stages):
-        y = x
-        terms = [(a_ij, slopes[j]) for j, a_ij in enumerate(tableau.a[i][:i]) if a_ij != 0.0]
-        if terms:
-            increment = terms[0][0] * terms[0][1]
-            for a_ij, slope in terms[1:]:
-                increment = increment + a_ij * slope
-            y = x + h * increment
-        u = control(tableau.c[i])
-        slopes.append(xdot(y, u, tableau.c[i]))
-        stages.append((tableau.c[i], tableau.b[i], y, u))
-    weighted = [(b_i, s) for b_i, s in zip(tableau.b, slopes, strict=True) if b_i != 0.0]
-    increment = weighted[0][0] * weighted[0][1]
-    for b_i, slope in weighted[1:]:
-        increment = increment + b_i * slope
-    return x + h * increment, stages
 
 
 def multiple_shooting_interval(
@@ -95,9 +62,8 @@ def multiple_shooting_interval(
             return grid.xdot(y, u, grid.time(k, (step + c) / n_s))
 
         x, stages = rk_stages(xdot, x, control, h_s, tableau)
-        for c_i, b_i, y_i, u_i in stages:
-            if b_i != 0.0:
-                quad.append(
-                    QuadratureNode(k, grid.time(k, (step + c_i) / n_s), h_s * b_i, y_i, u_i)
-                )
+        for st in stages:
+            if st.b != 0.0:
+                quad.append(QuadratureNode(k, grid.time(k, (step + st.c) / n_s), h_s * st.b,
+                                           st.state, st.control))
     return Interval(x, x, interior, quad)

@@ -1,6 +1,7 @@
 r"""Solvers as objects with their own options, and the one place that constructs them.
 
-A solver object (:class:`Ipopt`, :class:`Fatrop`, :class:`Highs`) says *how* to solve; a
+A solver object (:class:`Ipopt`, :class:`Fatrop`, :class:`Highs`, :class:`Clarabel`) says
+*how* to solve; a
 :class:`BuiltSolver` is one such solver constructed once for one
 :class:`~rvd.transcription.nlp.NLPBuilder` structure and then called many times with new
 parameter values, bounds and initial points (rockit's ``to_function``, acados'
@@ -12,7 +13,8 @@ previous primal-dual point with a small barrier parameter (``warm_start_init_poi
 solution costs a fraction of a cold start's iterations; a warm start that does not converge is
 retried cold (both counted). IPOPT reads its options when it is
 constructed, so the warm-start instance is a second solver built on first use. HiGHS (an
-LP/QP solver) and fatrop take the primal point only.
+LP/QP solver) and fatrop take the primal point only; Clarabel (a conic interior-point method
+for second-order cone programs, :mod:`rvd.transcription.conic`) takes no starting point.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import numpy as np
 
 from rvd.errors import InputError
 
-__all__ = ["SOLVER_TYPES", "BuiltSolver", "Fatrop", "Highs", "Ipopt", "SolverSpec",
+__all__ = ["SOLVER_TYPES", "BuiltSolver", "Clarabel", "Fatrop", "Highs", "Ipopt", "SolverSpec",
            "solver_spec"]
 
 
@@ -47,6 +49,9 @@ class SolverSpec:
     name: ClassVar[str] = ""
     #: solves only problems with linear constraints and a quadratic objective
     needs_qp: ClassVar[bool] = False
+    #: a conic back-end: ``construct`` returns an object whose ``solve()`` gives the
+    #: NLPSolution (no casadi solver call, no starting point)
+    conic: ClassVar[bool] = False
 
     def with_casadi_options(self, opts: Mapping[str, Any]) -> SolverSpec:
         return replace(self, casadi_options={**self.casadi_options, **dict(opts)})
@@ -135,8 +140,51 @@ class Highs(SolverSpec):
         return ca.qpsol("rvd_qp", "highs", builder.nlp(), opts)
 
 
+@dataclass(frozen=True)
+class Clarabel(SolverSpec):
+    r"""Clarabel (conic interior point) for NLPs that are second-order cone programs in the
+    scaled variables: convex quadratic objective, affine rows, and the cones of
+    :meth:`~rvd.transcription.nlp.NLPBuilder.second_order_cone` (e.g. L2 fuel
+    :math:`\sigma \ge \|a\|` on linear dynamics), solved exactly rather than in their smooth
+    NLP form (:mod:`rvd.transcription.conic`).
+
+    Clarabel stops on the duality gap and the feasibility residuals (``tol_gap_abs``,
+    ``tol_gap_rel``, ``tol_feas``; 1e-9 here, Clarabel's defaults are 1e-8), not on ``tol``,
+    which it does not use. ``max_iter`` and ``verbose`` (``print_level > 0``) always apply;
+    ``settings`` are further ``clarabel.DefaultSettings`` fields, and so are the keys of
+    ``casadi_options`` (the generic channel of :meth:`NLPBuilder.solve`; a ``"clarabel."``
+    prefix is dropped).
+    With ``defaults = False`` the three tolerances are Clarabel's own.
+    """
+
+    tol_gap_abs: float = 1e-9
+    tol_gap_rel: float = 1e-9
+    tol_feas: float = 1e-9
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    name: ClassVar[str] = "clarabel"
+    conic: ClassVar[bool] = True
+
+    def options(self, builder, warm: bool) -> dict[str, Any]:
+        opts: dict[str, Any] = {"max_iter": int(self.max_iter),
+                                "verbose": bool(self.print_level)}
+        if self.defaults:
+            opts.update(tol_gap_abs=self.tol_gap_abs, tol_gap_rel=self.tol_gap_rel,
+                        tol_feas=self.tol_feas)
+        opts.update(self.settings)
+        for key, value in self.casadi_options.items():
+            opts[key.split(".", 1)[1] if key.startswith("clarabel.") else key] = value
+        return opts
+
+    def construct(self, builder, opts: dict[str, Any]):
+        from rvd.transcription.conic import ConicSolver
+
+        return ConicSolver(builder.conic_form(), opts)
+
+
 #: name -> solver class: the one enumeration of solvers
-SOLVER_TYPES: dict[str, type[SolverSpec]] = {cls.name: cls for cls in (Ipopt, Fatrop, Highs)}
+SOLVER_TYPES: dict[str, type[SolverSpec]] = {cls.name: cls for cls in (Ipopt, Fatrop, Highs,
+                                                                      Clarabel)}
 
 
 def solver_spec(spec=None) -> SolverSpec:
@@ -201,7 +249,8 @@ class BuiltSolver:
         """Solve with the builder's current bounds and parameter values.
 
         ``x0``: scaled initial point (default the builder's guess); ``lam_x0``, ``lam_g0``:
-        multipliers of a neighbouring solution (IPOPT then warm-starts). Returns an
+        multipliers of a neighbouring solution (IPOPT then warm-starts; Clarabel ignores all
+        three). Returns an
         :class:`~rvd.transcription.nlp.NLPSolution` (never raises on a failed solve).
         """
         from rvd.transcription.nlp import NLPSolution
@@ -209,6 +258,8 @@ class BuiltSolver:
         b = self.builder
         if b._version != self._version:
             raise InputError("the NLP changed after its solver was built; build a new solver")
+        if self.spec.conic:  # Clarabel: no starting point (x0, lam_x0, lam_g0 are ignored)
+            return self._get("cold").solve()
         args = b.bounds()._asdict()
         args["p"] = b.parameter_values()
         if x0 is not None:

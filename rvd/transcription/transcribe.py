@@ -23,28 +23,22 @@ from __future__ import annotations
 import casadi as ca
 
 from rvd.errors import InputError
-from rvd.transcription.collocation import (
-    hermite_simpson_interval,
-    radau_coefficients,
-    radau_interval,
-    trapezoidal_interval,
-)
-from rvd.transcription.exact import exact_zoh_interval
 from rvd.transcription.grid import TranscriptionGrid
+from rvd.transcription.methods import METHOD_TYPES, Method, method_from
 from rvd.transcription.nlp import NLPBuilder
-from rvd.transcription.shooting import multiple_shooting_interval
 from rvd.transcription.trajectory import FreeTime, PathPoint, Trajectory
 
 __all__ = ["METHODS", "FreeTime", "transcribe"]
 
-METHODS = ("trapezoidal", "hermite-simpson", "radau", "multiple-shooting", "exact-zoh")
+#: the method names (see :data:`rvd.transcription.methods.METHOD_TYPES`)
+METHODS = tuple(METHOD_TYPES)
 
 
 def transcribe(
     builder: NLPBuilder,
     f: ca.Function,
     *,
-    method: str,
+    method: Method | str,
     N: int,
     T,
     x_scale,
@@ -73,7 +67,9 @@ def transcribe(
         builder: the NLP to add variables and defect rows to.
         f: dynamics ``casadi.Function`` ``f(x, u, p) -> xdot`` (x a column of ``nx``; u of
             ``nu``, p of ``np`` values, either possibly empty); only its first output is used.
-        method: one of :data:`METHODS`.
+        method: a method object (``Radau(degree=3)``, ``MultipleShooting("rk4", 4)``,
+            ``ExactZOH()``, ... from :mod:`rvd.transcription.methods`) or its name, whose
+            options then come from ``degree``, ``integrator`` and ``n_substeps``.
         N: number of intervals.
         T: horizon length [s]: a float (fixed), a :class:`FreeTime` (free; per-stage copies
             in the ``"stagewise"`` layout) or a physical expression (e.g. a builder variable;
@@ -83,7 +79,7 @@ def transcribe(
         p: value of f's parameter input (number, array or expression); ``None`` if empty;
             or a callable ``p(t) -> array`` of physical time for known time-varying
             parameters (fixed ``T`` only), evaluated at every point where f is.
-        degree: Radau collocation degree :math:`d` (``method="radau"``).
+        degree: Radau collocation degree :math:`d` (``method="radau"`` given by name).
         control: ``"zoh"`` (one value per interval) or ``"linear"`` (node values, linear in
             between; f is evaluated at the interpolated control).
         integrator: ``"rk4"`` or ``"rkg"`` (``method="multiple-shooting"``).
@@ -107,9 +103,8 @@ def transcribe(
     Returns:
         The :class:`Trajectory`.
     """
-    if method not in METHODS:
-        raise InputError(f"method must be one of {METHODS}, got {method!r}")
-    if layout == "condensed" and method != "exact-zoh":
+    scheme = method_from(method, degree=degree, integrator=integrator, substeps=n_substeps)
+    if layout == "condensed" and not scheme.condensable:
         raise InputError("layout 'condensed' applies to method 'exact-zoh' only")
     grid = TranscriptionGrid(
         builder,
@@ -133,23 +128,12 @@ def transcribe(
         x_final=x_final,
         prefix=prefix,
     )
-    if method == "radau":
-        radau_coefficients(degree)  # validate the degree before any interval is built
 
     points: list[PathPoint] = []
     quadrature = []
     last_end = None
     for k in range(grid.N):
-        if method == "trapezoidal":
-            interval = trapezoidal_interval(grid, k)
-        elif method == "hermite-simpson":
-            interval = hermite_simpson_interval(grid, k)
-        elif method == "radau":
-            interval = radau_interval(grid, k, degree)
-        elif method == "exact-zoh":
-            interval = exact_zoh_interval(grid, k)
-        else:
-            interval = multiple_shooting_interval(grid, k, integrator, n_substeps)
+        interval = scheme.interval(grid, k)
         grid.close_interval(k, interval.x_end)
         points.append(PathPoint(k, grid.time(k, 0.0), grid.X[k], grid.control(k, 0.0)))
         points.extend(interval.interior)
@@ -175,7 +159,7 @@ def transcribe(
     else:
         controls = ()
     return Trajectory(
-        method=method,
+        method=scheme.name,
         control=control,
         layout=layout,
         N=grid.N,
@@ -188,8 +172,8 @@ def transcribe(
         quadrature_nodes=tuple(quadrature),
         x_scale=grid.x_scale.copy(),
         u_scale=grid.u_scale.copy(),
-        degree=int(degree) if method == "radau" else None,
-        integrator=integrator if method == "multiple-shooting" else None,
-        n_substeps=int(n_substeps) if method == "multiple-shooting" else 1,
+        degree=getattr(scheme, "degree", None),
+        integrator=getattr(scheme, "integrator", None),
+        n_substeps=int(getattr(scheme, "substeps", 1)),
         grid=grid,
     )

@@ -1,10 +1,14 @@
-r"""Convex (LP / SOCP / QP) formulation of linear time-invariant approach problems.
+r"""Test oracle: convex (LP / SOCP / QP) twins of linear time-invariant approach problems.
 
-An independent formulation of the same problem that :mod:`rvd.approach` solves as an OCP, for
-testing its fuel optima, for benchmarks against cvxpy/Clarabel and scipy/HiGHS, and as a fast
-path for linear time-invariant dynamics. The continuous dynamics
-:math:`\dot x = A x + B u` are discretized *exactly* for a zero-order-hold (piecewise constant)
-control on ``N`` equal intervals of length :math:`h = T/N`:
+Not part of the ``rvd`` package (it is not in the wheel; cvxpy, one of its solvers, is a
+dev-only dependency): an independent formulation of the same problem that :mod:`rvd.approach`
+solves as an OCP, for testing its fuel optima (``tests/``), for the transcription-error and
+impulsive-limit studies of ``notebooks/fuel_optimal_approaches.ipynb`` and for the peers of
+``benchmarks/ocp_bench.py``. Import it as ``from tests.oracles import convex`` with the
+repository root on ``sys.path``. The continuous dynamics :math:`\dot x = A x + B u` are
+discretized *exactly* for a zero-order-hold (piecewise constant) control on ``N`` equal
+intervals of length :math:`h = T/N`, by the library's Van Loan step
+(:func:`rvd.transcription.exact.zoh_transition`):
 
 .. math::
     x_{k+1} = \Phi x_k + \Gamma u_k,\qquad
@@ -53,14 +57,15 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse
 
-from rvd.dynamics import relative_motion
+from rvd.dynamics.relative_motion import cw_matrices
+from rvd.transcription.exact import zoh_transition
+from rvd.validation import vector
 
 __all__ = [
     "ConvexProblem",
     "ConvexSolution",
     "LIMITS",
     "OBJECTIVES",
-    "cw_matrices",
     "impulsive_two_burn_cw",
     "solve_casadi_conic",
     "solve_cvxpy",
@@ -84,7 +89,8 @@ _MAX_CONDITION = 1e12
 def zoh_discretization(A, B, h: float) -> tuple[np.ndarray, np.ndarray]:
     r"""Exact zero-order-hold discretization of :math:`\dot x = A x + B u` over a step ``h``.
 
-    One matrix exponential of the augmented matrix (Van Loan 1978):
+    One matrix exponential of the augmented matrix (Van Loan 1978), by the library's
+    :func:`rvd.transcription.exact.zoh_transition`:
 
     .. math::
         \exp\!\left(\begin{bmatrix}A & B\\ 0 & 0\end{bmatrix} h\right)
@@ -107,38 +113,8 @@ def zoh_discretization(A, B, h: float) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"B must have {A.shape[0]} rows like A; got shape {B.shape}")
     if not (np.isfinite(h) and h > 0.0):
         raise ValueError(f"h must be a positive finite step [s]; got {h!r}")
-    nx, nu = B.shape
-    M = np.zeros((nx + nu, nx + nu))
-    M[:nx, :nx] = A
-    M[:nx, nx:] = B
-    E = scipy.linalg.expm(M * h)
-    return E[:nx, :nx].copy(), E[:nx, nx:].copy()
-
-
-def cw_matrices(n: float) -> tuple[np.ndarray, np.ndarray]:
-    r"""``(A, B)`` of the Clohessy-Wiltshire equations in Henderson's LVLH.
-
-    LVLH: x along V-bar, y = -orbit normal, z toward the Earth centre; state
-    ``(x, y, z, vx, vy, vz)``, control the applied specific force (3,). Obtained with
-    ``ca.jacobian`` of :func:`rvd.dynamics.relative_motion.cw_function`, so the convex problem
-    has the OCP's dynamics, not a second hand-written copy:
-
-    .. math::
-        \ddot x = 2n\dot z + a_x,\qquad
-        \ddot y = -n^2 y + a_y,\qquad
-        \ddot z = 3n^2 z - 2n\dot x + a_z
-
-    Source: henderson_1992_nasa_cr185676 Eq. (2.20).
-    """
-    if not (np.isfinite(n) and n >= 0.0):
-        raise ValueError(f"mean motion n must be finite and >= 0 [rad/s]; got {n!r}")
-    f = relative_motion.cw_function()
-    x = ca.SX.sym("x_ct_lvlh", 6)
-    a = ca.SX.sym("a_cmd_lvlh", 3)
-    xdot = f(x, a, float(n))
-    jac = ca.Function("rvd_cw_jacobians", [x, a], [ca.jacobian(xdot, x), ca.jacobian(xdot, a)])
-    A, B = jac(ca.DM.zeros(6), ca.DM.zeros(3))
-    return np.asarray(ca.densify(A)), np.asarray(ca.densify(B))
+    phi, gamma, _ = zoh_transition(A, B, None, h)
+    return phi.copy(), gamma.copy()
 
 
 def impulsive_two_burn_cw(n: float, duration_s: float, x0, xf) -> tuple[np.ndarray, np.ndarray]:
@@ -202,11 +178,8 @@ def impulsive_two_burn_cw(n: float, duration_s: float, x0, xf) -> tuple[np.ndarr
 
 
 def _vector(value, size: int, name: str) -> np.ndarray:
-    arr = np.array(value, dtype=float).reshape(-1)
-    if arr.size != size:
-        raise ValueError(f"{name} must have {size} entries; got {arr.size}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite; got {arr}")
+    """A read-only finite float vector of ``size`` entries (InputError, a ValueError, if not)."""
+    arr = vector(value, size, name, broadcast=False)
     arr.setflags(write=False)
     return arr
 
@@ -307,7 +280,7 @@ class ConvexProblem:
     def cw(cls, n: float, duration_s: float, intervals: int, x0, xf, max_accel_m_s2: float,
            limit: str, objective: str, waypoints=(), box=None) -> ConvexProblem:
         """The problem with Clohessy-Wiltshire dynamics of mean motion ``n`` [rad/s]
-        (:func:`cw_matrices`)."""
+        (:func:`rvd.dynamics.relative_motion.cw_matrices`)."""
         A, B = cw_matrices(n)
         return cls(A, B, duration_s, intervals, x0, xf, max_accel_m_s2, limit, objective,
                    tuple(waypoints), box)
