@@ -131,3 +131,18 @@ def test_auto_reason_names_the_nonlinear_rows():
     resolved, reason = resolve(p)
     assert (resolved.horizon.method, resolved.solver) == ("radau", "ipopt")
     assert re.search("closing-speed", reason) and math.isfinite(resolved.horizon.degree)
+
+
+@pytest.mark.parametrize("N", [100, 200])
+def test_radau_ipopt_solves_the_l2_out_of_plane_problem(N):
+    """Issue 6 part 8: with IPOPT's default mu_init (0.1) Radau + IPOPT reported this feasible
+    L2 problem infeasible at N = 200 (Infeasible_Problem_Detected). The optimum is checked
+    against Clarabel on the exact cone form of the same NLP (an independent algorithm)."""
+    p = load_problem(ROOT / "ocp" / "out_of_plane_correction.toml")
+    q = replace(p, method="radau", intervals=N)
+    r_ipopt = solve_problem(dataclasses.replace(q, solver="ipopt"), verify_solution=False)
+    r_conic = solve_problem(dataclasses.replace(q, solver="clarabel"), verify_solution=False)
+    assert r_ipopt.status == "optimal", r_ipopt.message
+    assert r_conic.status == "optimal", r_conic.message
+    # IPOPT on the smooth sigma^2 >= a.a form at tol 1e-8: ~1e-7 relative on the fuel
+    assert r_ipopt.delta_v_m_s == pytest.approx(r_conic.delta_v_m_s, rel=1e-6)

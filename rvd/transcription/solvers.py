@@ -85,6 +85,11 @@ class Ipopt(SolverSpec):
 
     bound_relax_factor: float = 0.0
     mu_strategy: str = "monotone"
+    #: IPOPT's default 0.1 leaves the degenerate L2 cone rows (sigma^2 >= a.a) reported
+    #: infeasible (out_of_plane_correction, Radau N = 200: Infeasible_Problem_Detected, N =
+    #: 300: Restoration_Failed) and stops ~1e-6 (relative) above the optimum on the L1
+    #: problems; 1e-3 solves all shipped problems (casadi 3.8.2, measured)
+    mu_init: float = 1e-3
     #: measured on the shipped problems with a 2 % longer horizon (iterations warm / cold):
     #: rbar cone 30/39, fly-around 11/36, elliptic 59/18 .. 6/18, L2 out-of-plane 108/92;
     #: mu_init 1e-6 with pushes 1e-9 was worse on the L1/L2 problems (70/39, 374/92)
@@ -96,7 +101,7 @@ class Ipopt(SolverSpec):
     def options(self, builder, warm: bool) -> dict[str, Any]:
         ipopt = {"print_level": self.print_level, "sb": "yes", "max_iter": self.max_iter,
                  "tol": self.tol, "bound_relax_factor": self.bound_relax_factor,
-                 "mu_strategy": self.mu_strategy}
+                 "mu_strategy": self.mu_strategy, "mu_init": self.mu_init}
         if warm:
             push = self.warm_bound_push
             ipopt.update({"warm_start_init_point": "yes", "mu_init": self.warm_mu_init,
