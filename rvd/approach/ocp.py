@@ -612,6 +612,22 @@ def constraint_points(ocp: ApproachOCP, c) -> list[int]:
     return out
 
 
+def _row_function(c, eps: float, eps_a: float) -> ca.Function:
+    """``(r, v, a, geometry..., delta) -> (margin - delta[, t, v])`` of constraint ``c`` as
+    one SX Function, called at every point (one graph copy per point instead of rebuilding
+    the expression in Python). The cone form (for conic solvers) is tightened by ``delta +
+    eps`` like the smoothed NLP form, so that a conic solver's feasibility tolerance does not
+    show as a (sub-micrometre) violation."""
+    q = {name: ca.SX.sym(name, 3) for name in ("r_ct_lvlh", "v_ct_lvlh", "a_cmd_lvlh")}
+    g = {name: ca.SX.sym(name, v.size) for name, v in c.geometry_values().items()}
+    delta = ca.SX.sym("tightening")
+    outputs = [c.margin(q, g, eps, eps_a) - delta]
+    if hasattr(c, "cone"):
+        outputs += list(c.cone(q, g, delta + eps))
+    name = f"rvd_{c.kind.replace('-', '_')}_row"
+    return ca.Function(name, [*q.values(), *g.values(), delta], outputs)
+
+
 def _add_path_constraints(ocp: ApproachOCP) -> None:
     traj, b = ocp.traj, ocp.builder
     eps_a = 1e-9 * ocp.ctrl.max_accel
@@ -632,15 +648,16 @@ def _add_path_constraints(ocp: ApproachOCP) -> None:
         # the check between the nodes on the verified trajectory holds)
         delta = (b.parameter(f"constraint[{c.index}].tightening", value=0.0)
                  if c.enforce == "dense" else 0.0)
+        row = _row_function(c, ocp.eps, eps_a)
+        g_args = [g[name] for name in c.geometry]
         for j, i in enumerate(points):
             pt = traj.points[i]
             q = ocp.quantities(pt.x, pt.u)
-            margin = c.margin(q, g, ocp.eps, eps_a) - delta
+            out = row.call([q["r_ct_lvlh"], q["v_ct_lvlh"], q["a_cmd_lvlh"], *g_args, delta])
+            margin = out[0]
             if c.range_gated:
                 margin = margin + (1.0 - s_act[j]) * big
-            # tightened by eps like the smoothed NLP form, so that the conic solver's
-            # feasibility tolerance does not show as a (sub-micrometre) violation
-            cone = c.cone(q, g, delta + ocp.eps) if hasattr(c, "cone") else None
+            cone = (out[1], out[2]) if len(out) == 3 else None
             if cone is not None:
                 # the exact second-order cone for a conic solver; NLP solvers get the margin
                 b.second_order_cone(*cone, nlp_form=margin, group=c.label, stage=pt.stage,

@@ -146,6 +146,8 @@ class TranscriptionGrid:
         if self._T_num is None and needs_time:
             raise InputError("T is an expression: pass T_guess to evaluate guess/bound callables")
 
+        self._time_cache: dict = {}
+        self._time_numeric: dict = {}  # id(time expression) -> its value at the nominal T
         #: (name, "x" | "u", grid position k + tau) of every state/control variable, so that a
         #: built NLP can take new guesses and bounds (:meth:`set_guess`, :meth:`set_bounds`)
         self.declared: list[tuple[str, str, float]] = []
@@ -289,12 +291,24 @@ class TranscriptionGrid:
         return T / self.N
 
     def time(self, k: int, tau: float):
-        r"""Physical time :math:`t_0 + (k + \tau)\, h` [s] of fraction ``tau`` of interval ``k``."""
+        r"""Physical time :math:`t_0 + (k + \tau)\, h` [s] of fraction ``tau`` of interval ``k``.
+
+        One expression per grid position (cached), whose number at the nominal horizon
+        :meth:`_numeric` knows without evaluating it."""
+        key = (int(k), float(tau))
+        cached = self._time_cache.get(key)
+        if cached is not None:
+            return cached
         if self._T_stage is not None:
-            return self.t0 + (k + tau) * (self._T_stage[min(k, self.N)] / self.N)
-        if isinstance(self.T, float):
-            return self.t0 + (k + tau) * self.T / self.N
-        return self.t0 + (k + tau) * (self.T / self.N)
+            t = self.t0 + (k + tau) * (self._T_stage[min(k, self.N)] / self.N)
+        elif isinstance(self.T, float):
+            t = self.t0 + (k + tau) * self.T / self.N
+        else:
+            t = self.t0 + (k + tau) * (self.T / self.N)
+        self._time_cache[key] = t
+        if not isinstance(t, float) and self._T_stage is None:
+            self._time_numeric[id(t)] = self.numeric_time(k, tau)
+        return t
 
     def numeric_time(self, k: int, tau: float) -> float:
         """:meth:`time` evaluated with the numeric final time (for guesses and bounds)."""
@@ -404,6 +418,9 @@ class TranscriptionGrid:
             return float(t)
         if isinstance(t, ca.DM):
             return float(t)
+        known = self._time_numeric.get(id(t))
+        if known is not None:
+            return known
         if self._T_num is None or isinstance(self.T, numbers.Real) or self.T is None:
             raise InputError("time-varying parameters need a numeric time at each point")
         value = ca.evalf(ca.substitute(ca.vertcat(t), ca.vertcat(self.T),
