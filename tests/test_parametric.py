@@ -146,3 +146,14 @@ def test_radau_ipopt_solves_the_l2_out_of_plane_problem(N):
     assert r_conic.status == "optimal", r_conic.message
     # IPOPT on the smooth sigma^2 >= a.a form at tol 1e-8: ~1e-7 relative on the fuel
     assert r_ipopt.delta_v_m_s == pytest.approx(r_conic.delta_v_m_s, rel=1e-6)
+
+
+def test_clarabel_short_of_tolerance_is_polished_by_ipopt():
+    """Clarabel stops 'AlmostSolved' on the R-bar cone problem at N = 200 (casadi 3.8.2,
+    clarabel 0.11.1, tolerances 1e-9); IPOPT then finishes on the NLP form of the same rows,
+    so the optimum equals IPOPT's own on the same NLP (an independent start)."""
+    p = replace(load_problem(ROOT / "ocp" / "rbar_cone_approach.toml"), intervals=200)
+    conic = solve_problem(dataclasses.replace(p, solver="clarabel"), verify_solution=False)
+    nlp = solve_problem(dataclasses.replace(p, solver="ipopt"), verify_solution=False)
+    assert conic.status == nlp.status == "optimal", conic.message
+    assert conic.delta_v_m_s == pytest.approx(nlp.delta_v_m_s, rel=1e-6)

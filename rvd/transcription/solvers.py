@@ -250,6 +250,38 @@ class BuiltSolver:
             self.build_time_s += time.perf_counter() - t0
         return self._instances[kind]
 
+    def _polish(self, conic_sol):
+        """Clarabel stopped short (``AlmostSolved``, an iteration limit: it happens on the
+        degenerate L1 slack problems at tolerances near 1e-9): finish with IPOPT on the NLP
+        form of the same rows, started from Clarabel's point; both counts are reported."""
+        from rvd.transcription.nlp import NLPSolution
+
+        if "polish" not in self._instances:
+            t0 = time.perf_counter()
+            spec = Ipopt(max_iter=self.spec.max_iter, tol=self.spec.tol)
+            self._instances["polish"] = spec.construct(self.builder,
+                                                       spec.options(self.builder, False))
+            self.build_time_s += time.perf_counter() - t0
+        b = self.builder
+        args = b.bounds()._asdict()
+        args["p"] = b.parameter_values()
+        args["x0"] = conic_sol.w
+        solver = self._instances["polish"]
+        res = solver(**args)
+        stats = dict(solver.stats())
+        first = conic_sol.stats.get("iter_count", 0)
+        stats["iter_count"] = first + iterations(stats)
+        stats["polished_from"] = conic_sol.return_status
+        status = (f"{conic_sol.return_status} (clarabel), then "
+                  f"{stats.get('return_status', '')} (ipopt)")
+        stats["return_status"] = status
+        return NLPSolution(
+            w=np.asarray(res["x"], float).ravel(), f=float(res["f"]),
+            success=bool(stats.get("success", False)), return_status=status, stats=stats,
+            lam_x=np.asarray(res["lam_x"], float).ravel(),
+            lam_g=np.asarray(res["lam_g"], float).ravel(),
+            p=np.asarray(args["p"], float).ravel())
+
     def solve(self, *, x0=None, lam_x0=None, lam_g0=None):
         """Solve with the builder's current bounds and parameter values.
 
@@ -264,7 +296,10 @@ class BuiltSolver:
         if b._version != self._version:
             raise InputError("the NLP changed after its solver was built; build a new solver")
         if self.spec.conic:  # Clarabel: no starting point (x0, lam_x0, lam_g0 are ignored)
-            return self._get("cold").solve()
+            sol = self._get("cold").solve()
+            if sol.success or sol.stats.get("infeasible") or not np.all(np.isfinite(sol.w)):
+                return sol
+            return self._polish(sol)
         args = b.bounds()._asdict()
         args["p"] = b.parameter_values()
         if x0 is not None:
