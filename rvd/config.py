@@ -1,8 +1,27 @@
 """Problem files (``ocp/*.toml``) -> frozen, validated dataclasses in SI units.
 
 Every error names the key (``horizon.duration_s``, ``constraint[2].half_angle_deg``) and is an
-:class:`rvd.errors.InputError` (the CLI exits 2 on it). Unknown keys are errors: they are
-usually typos. Angles in files carry ``_deg``; everything here is converted to radians.
+:class:`rvd.errors.InputError` (the CLI exits 2 on it); :func:`load_problem` prefixes it with the
+file's path. Unknown keys are errors: they are usually typos. Angles in files carry ``_deg``;
+everything here is converted to radians.
+
+The file is UTF-8 TOML of at most :data:`MAX_FILE_BYTES`. A leading UTF-8 byte-order mark
+(which many Windows editors write) is accepted and dropped; a file that is not UTF-8, or holds a
+NUL byte (a binary file), is refused naming the file and the offset of the first bad byte.
+``name`` must be printable (no control or format characters: it is echoed to terminals and
+file titles) and at most :data:`MAX_NAME_CHARS` characters; in ``description`` every run of
+whitespace (newlines and tabs of a multi-line string included) becomes one space and any other
+control or format character is refused.
+
+Physical ranges (refused outside, never wrapped or normalized): ``inclination_deg`` in
+[0, 180]; ``raan_deg``, ``arg_perigee_deg``, ``true_anomaly_deg`` in [-360, 360] (kept as
+given: an angle and the same angle +- 360 deg give the same orbit); ``eccentricity`` in
+[0, 1); the perigee (or the altitude) above the Earth's surface; ``gravity_degree`` (egm96
+only) from 2 to the degree the shipped field holds. Solver options: :data:`SOLVER_OPTION_RANGES`
+(checked again by :func:`check_solver_options` whenever a solver is made, so no out-of-range
+value reaches IPOPT). The size of the NLP is bounded when it is solved
+(:mod:`rvd.approach.limits`), not here, so that a command-line override of
+``horizon.intervals`` is bounded too.
 
 The pinned schema (issue [2/8]) with the additions marked (+):
 
@@ -44,11 +63,19 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
+import unicodedata
 from pathlib import Path
 from typing import Any
 
 from rvd.approach.constraints import CONSTRAINT_TYPES, ENFORCE, PathConstraint
-from rvd.approach.problem import Horizon, Problem, TargetOrbit, Waypoint
+from rvd.approach.problem import (
+    SOLVER_OPTION_RANGES,
+    Horizon,
+    Problem,
+    TargetOrbit,
+    Waypoint,
+    check_solver_options,
+)
 from rvd.errors import InputError
 from rvd.transcription.solvers import SOLVER_TYPES
 from rvd.transcription.transcribe import METHODS as TRANSCRIPTION_METHODS
@@ -59,6 +86,17 @@ SOLVERS = ("auto", *SOLVER_TYPES)
 OBJECTIVES = ("fuel-l1", "fuel-l2", "energy", "time")
 GRAVITY = ("point_mass", "j2", "egm96")
 GUESSES = ("straight-line", "cw-natural", "zero")
+
+#: a problem file is a few kB; anything above this is not one (and is not read into memory)
+MAX_FILE_BYTES = 1_000_000
+#: ``name`` is echoed in titles, summaries and file names
+MAX_NAME_CHARS = 200
+#: angle keys of ``[target]`` and their accepted range [deg]
+ANGLE_RANGES_DEG = {"inclination_deg": (0.0, 180.0), "raan_deg": (-360.0, 360.0),
+                    "arg_perigee_deg": (-360.0, 360.0), "true_anomaly_deg": (-360.0, 360.0)}
+
+__all__ = ["ANGLE_RANGES_DEG", "CONSTRAINT_KEYS", "MAX_FILE_BYTES", "MAX_NAME_CHARS",
+           "SOLVER_OPTION_RANGES", "load_problem", "parse_problem", "read_problem_data"]
 
 _WINDOW = {"from_time_s": ("time", 0.0), "to_time_s": ("time", math.inf),
            "enforce": ("enforce", "nodes")}
@@ -205,14 +243,31 @@ def _read_target(t: _Table) -> TargetOrbit:
         raise InputError(f"[{t.path}] needs altitude_m (circular) or semi_major_axis_m and "
                          "eccentricity")
     gravity = t.string("gravity", "point_mass", GRAVITY)
-    degree = t.integer("gravity_degree", None, minimum=2) if t.has("gravity_degree") else None
+    degree = None
+    if t.has("gravity_degree"):
+        degree = t.integer("gravity_degree", minimum=2)
+        if gravity != "egm96":
+            raise InputError(f"{t.key('gravity_degree')} applies to gravity = 'egm96' only "
+                             f"(got gravity = {gravity!r})")
+        from rvd.gravity import load_field
+
+        held = load_field("egm96").degree
+        if degree > held:
+            raise InputError(f"{t.key('gravity_degree')} = {degree} is above what the egm96 "
+                             f"field holds (degree {held}): use 2..{held}")
+    angles = {}
+    for key, (low, high) in ANGLE_RANGES_DEG.items():
+        value = t.number(key, 0.0)
+        if not low <= value <= high:
+            raise InputError(f"{t.key(key)} = {value:g} is outside [{low:g}, {high:g}] deg")
+        angles[key] = math.radians(value)
     target = TargetOrbit(
         semi_major_axis_m=a,
         eccentricity=e,
-        inclination_rad=math.radians(t.number("inclination_deg", 0.0)),
-        raan_rad=math.radians(t.number("raan_deg", 0.0)),
-        arg_perigee_rad=math.radians(t.number("arg_perigee_deg", 0.0)),
-        true_anomaly_rad=math.radians(t.number("true_anomaly_deg", 0.0)),
+        inclination_rad=angles["inclination_deg"],
+        raan_rad=angles["raan_deg"],
+        arg_perigee_rad=angles["arg_perigee_deg"],
+        true_anomaly_rad=angles["true_anomaly_deg"],
         gravity=gravity,
         gravity_degree=degree,
     )
@@ -318,13 +373,40 @@ def _read_constraint(c: _Table, index: int) -> PathConstraint:
     return CONSTRAINT_TYPES[kind](index=index, **params)
 
 
-def parse_problem(data: dict, source: str = "<string>") -> Problem:
-    """Validate a parsed TOML document (dict) into a :class:`Problem`."""
-    top = _Table(data, "")
+def _read_name(top: _Table) -> str:
     name = top.string("name")
     if not name.strip():
         raise InputError("name must not be empty")
-    description = top.string("description", "")
+    if not name.isprintable():
+        bad = next(ch for ch in name if not ch.isprintable())
+        raise InputError(f"name must be printable (it holds {_char_name(bad)} at position "
+                         f"{name.index(bad)})")
+    if len(name) > MAX_NAME_CHARS:
+        raise InputError(f"name must be at most {MAX_NAME_CHARS} characters, got {len(name)}")
+    return name
+
+
+def _read_description(top: _Table) -> str:
+    """Whitespace runs (newlines, tabs) -> one space; other control/format characters are
+    refused (they would reach terminals and figure titles raw)."""
+    text = " ".join(top.string("description", "").split())
+    for i, ch in enumerate(text):
+        if unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+            raise InputError(f"description holds {_char_name(ch)} at position {i}: only "
+                             "printable text is allowed")
+    return text
+
+
+def _char_name(ch: str) -> str:
+    kind = "control" if unicodedata.category(ch) == "Cc" else "non-printable"
+    return f"the {kind} character U+{ord(ch):04X} ({unicodedata.name(ch, 'unnamed')})"
+
+
+def parse_problem(data: dict, source: str = "<string>") -> Problem:
+    """Validate a parsed TOML document (dict) into a :class:`Problem`."""
+    top = _Table(data, "")
+    name = _read_name(top)
+    description = _read_description(top)
     objective_weights = _read_objective(top.table("objective"))
     target = _read_target(top.table("target"))
     dyn = top.table("dynamics", required=False)
@@ -384,12 +466,11 @@ def parse_problem(data: dict, source: str = "<string>") -> Problem:
     sol = top.table("solver", required=False)
     solver = sol.string("name", "auto", SOLVERS)
     options: dict[str, Any] = {}
-    if sol.has("max_iter"):
-        options["max_iter"] = sol.integer("max_iter", minimum=1)
-    if sol.has("tol"):
-        options["tol"] = sol.number("tol", positive=True)
-    if sol.has("print_level"):
-        options["print_level"] = sol.integer("print_level", minimum=0)
+    for key, (kind, _, _) in SOLVER_OPTION_RANGES.items():
+        if sol.has(key):
+            options[key] = (sol.integer(key, minimum=-2**63) if kind is int
+                            else sol.number(key))
+    check_solver_options(options, prefix="solver.")
     guess = sol.string("initial_guess", "straight-line", GUESSES)
     sol.done()
     top.done()
@@ -405,20 +486,66 @@ def parse_problem(data: dict, source: str = "<string>") -> Problem:
     )
 
 
-def load_problem(path: str | Path) -> Problem:
-    """Read and validate an approach-problem file; :class:`InputError` names what is wrong."""
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f"problem file {str(path)!r} does not exist")
-    if not path.is_file():
-        raise InputError(f"problem file {str(path)!r} is not a file")
+def read_problem_data(path: str | Path) -> dict:
+    """The raw TOML document (a dict) of a problem file, with the file checks of
+    :func:`load_problem` (exists, a regular file, at most :data:`MAX_FILE_BYTES`, UTF-8 text
+    without NUL bytes, a leading byte-order mark dropped, well-formed TOML); every error is an
+    :class:`InputError` naming the file."""
     try:
+        path = Path(path)
+        label = str(path)
+        if not path.exists():
+            raise InputError(f"problem file {label!r} does not exist")
+        if not path.is_file():
+            raise InputError(f"problem file {label!r} is not a file")
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise InputError(f"{path}: {size} bytes is too large for a problem file (at most "
+                             f"{MAX_FILE_BYTES})")
         with open(path, "rb") as fh:
-            data = tomllib.load(fh)
+            raw = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except ValueError as exc:  # e.g. an embedded NUL in the path
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"problem file {str(path)!r}: {exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise InputError(f"{path}: too large for a problem file (more than {MAX_FILE_BYTES} "
+                         "bytes)")
+    text = _decode(raw, path)
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: malformed TOML: {exc}") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror}") from None
+    except RecursionError:  # deeply nested arrays or tables
+        raise InputError(f"{path}: malformed TOML: nested too deeply") from None
+
+
+def _decode(raw: bytes, path: Path) -> str:
+    """UTF-8 text of a problem file; a leading byte-order mark is dropped (Windows editors
+    write one), NUL bytes and invalid UTF-8 are refused with the offset of the first."""
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]
+    if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise InputError(f"{path}: UTF-16 text (it starts with a UTF-16 byte-order mark): save "
+                         "it as UTF-8")
+    nul = raw.find(b"\x00")
+    if nul >= 0:
+        raise InputError(f"{path}: not a text file (NUL byte at offset {nul}): a problem file "
+                         "is UTF-8 TOML")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+                         f"{exc.start}): save it as UTF-8") from None
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Read and validate an approach-problem file; :class:`InputError` names the file and
+    what is wrong. The file rules (UTF-8, a byte-order mark accepted, no NUL) are those of
+    :func:`read_problem_data`."""
+    data = read_problem_data(path)
     try:
         return parse_problem(data, source=str(path))
     except InputError as exc:

@@ -322,9 +322,13 @@ def test_non_affine_cone_and_nonconvex_objective_are_refused():
 
 def test_clarabel_options():
     b, _ = _distance_to_line()
-    capped = b.solver(Clarabel(max_iter=2)).solve()
+    capped = b.solver(Clarabel(max_iter=2, polish=False)).solve()
     assert not capped.success and capped.return_status == "MaxIterations"
     assert capped.stats["iter_count"] == 2
+    # with polish (the default) IPOPT takes over on the NLP form, under the same max_iter
+    polished = b.solver(Clarabel(max_iter=2)).solve()
+    assert "MaxIterations (clarabel), then" in polished.return_status
+    assert polished.stats["iter_count"] > 2
     with pytest.raises(InputError, match="no setting 'not_a_setting'"):
         b.solver(Clarabel(settings={"not_a_setting": 1}))
     sol = b.solve("clarabel", {"clarabel.max_step_fraction": 0.9})  # the generic channel

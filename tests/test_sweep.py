@@ -93,7 +93,9 @@ def edited_copy(tmp_path: Path, old: str, new: str, name: str = "edited.toml") -
         ("horizon.duration_s", 1800.0, 3600.0, "duration_s = 2700.0", "duration_s = {!r}", 1),
         ("thrust.max_accel_m_s2", 0.003, 0.006, "max_accel_m_s2 = 0.005",
          "max_accel_m_s2 = {!r}", 1),
-        ("initial.position_m[0]", -1400.0, -700.0, "position_m = [-1000.0, 0.0, 0.0]",
+        # (from -1400 m the CW plan misses the exact dynamics by 2.1 m > the 2 m tolerance:
+        # "unverified", honestly; the range stays where CW is good enough)
+        ("initial.position_m[0]", -1300.0, -700.0, "position_m = [-1000.0, 0.0, 0.0]",
          "position_m = [{!r}, 0.0, 0.0]", 1),
         # structural: one build per value
         ("horizon.intervals", 20, 40, "intervals = 100", "intervals = {!r}", 3),

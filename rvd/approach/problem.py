@@ -5,16 +5,52 @@ file schema).
 :class:`Problem` holds the target orbit, dynamics model, horizon (with its transcription
 method), boundary states, thrust limit, objective weights, typed path constraints
 (:mod:`rvd.approach.constraints`), waypoints, verification tolerances and the solver.
+
+:data:`SOLVER_OPTION_RANGES` bounds the solver options a problem may carry and
+:func:`check_solver_options` enforces them (the config layer when it reads ``[solver]``, and
+:func:`rvd.approach.solve.solver_for` whenever a solver is made), so that no out-of-range
+value reaches IPOPT (which would print its option help on stdout and fail).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 from rvd.approach.constraints import PathConstraint
+from rvd.errors import InputError
 
-__all__ = ["Horizon", "Problem", "TargetOrbit", "Waypoint"]
+__all__ = ["SOLVER_OPTION_RANGES", "Horizon", "Problem", "TargetOrbit", "Waypoint",
+           "check_solver_options"]
+
+#: solver option -> (type, smallest, largest) accepted for every solver. ``print_level``:
+#: IPOPT's own range (0..12; fatrop takes the same integer, HiGHS and Clarabel read it as
+#: on/off). ``tol``: below 1e-14 no solver converges in double precision, above 1e-2 an
+#: "optimal" point is not one. ``max_iter``: IPOPT's counter is a C int; a million
+#: iterations of these problems is hours.
+SOLVER_OPTION_RANGES: dict[str, tuple[type, float, float]] = {
+    "max_iter": (int, 1, 1_000_000),
+    "tol": (float, 1e-14, 1e-2),
+    "print_level": (int, 0, 12),
+}
+
+
+def check_solver_options(options: dict[str, Any], prefix: str = "solver.") -> None:
+    """Refuse (:class:`InputError` naming ``prefix + key``) a solver option that is unknown,
+    of the wrong type or outside :data:`SOLVER_OPTION_RANGES`."""
+    for key, value in options.items():
+        if key not in SOLVER_OPTION_RANGES:
+            raise InputError(f"{prefix}{key} is not a solver option rvd passes on (known: "
+                             f"{sorted(SOLVER_OPTION_RANGES)})")
+        kind, low, high = SOLVER_OPTION_RANGES[key]
+        is_int = isinstance(value, int) and not isinstance(value, bool)
+        ok_type = is_int if kind is int else (is_int or isinstance(value, float))
+        if not ok_type:
+            raise InputError(f"{prefix}{key} must be {'an integer' if kind is int else 'a number'}"
+                             f", got {value!r}")
+        if not (math.isfinite(value) and low <= value <= high):
+            raise InputError(f"{prefix}{key} = {value!r} is outside [{low:g}, {high:g}]")
 
 
 @dataclass(frozen=True)

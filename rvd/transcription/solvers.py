@@ -165,6 +165,8 @@ class Clarabel(SolverSpec):
     tol_gap_abs: float = 1e-9
     tol_gap_rel: float = 1e-9
     tol_feas: float = 1e-9
+    #: finish with IPOPT on the NLP form when Clarabel stops short of its tolerances
+    polish: bool = True
     settings: Mapping[str, Any] = field(default_factory=dict)
 
     name: ClassVar[str] = "clarabel"
@@ -297,7 +299,8 @@ class BuiltSolver:
             raise InputError("the NLP changed after its solver was built; build a new solver")
         if self.spec.conic:  # Clarabel: no starting point (x0, lam_x0, lam_g0 are ignored)
             sol = self._get("cold").solve()
-            if sol.success or sol.stats.get("infeasible") or not np.all(np.isfinite(sol.w)):
+            if (sol.success or sol.stats.get("infeasible") or not self.spec.polish
+                    or not np.all(np.isfinite(sol.w))):
                 return sol
             return self._polish(sol)
         args = b.bounds()._asdict()
