@@ -105,6 +105,8 @@ class ApproachResult:
     structure: tuple = ()
     method: str = ""
     method_reason: str = ""
+    #: the verified (truth-model) trajectory at the dense points: (t_s, r_ct_lvlh), or None
+    verified_trajectory: tuple | None = None
     #: delta-v / peak accel [s]: the burn time of the delta-v flown at the plan's peak
     equivalent_burn_time_s: float = math.nan
     #: worst constraint-row violation in the NLP's scaled units (row value / row scale)
@@ -336,6 +338,7 @@ def add_dense_margins(result: ApproachResult, horizon_s: float) -> None:
     traj = result.verification.pop("dense", None)
     if traj is None:
         return
+    result.verified_trajectory = (traj.t_s, traj.r_ct_lvlh)
     constraints = result.problem.constraints
     dense = dense_margins(constraints, traj, horizon_s)
     by_label = {c.label: c for c in constraints}
@@ -742,7 +745,7 @@ class ApproachSolver:
                 break
             t_b = time.perf_counter()
             sol = self.built.solve(x0=sol.w, lam_x0=sol.lam_x, lam_g0=sol.lam_g)
-            solve_time += time.perf_counter() - t_b
+            solve_time += _solve_seconds(sol, time.perf_counter() - t_b)
             iters += iterations(sol.stats)
             plume_rounds += 1
         build_time = self.build_time_s if not hasattr(self, "_reported") else 0.0
@@ -842,7 +845,7 @@ class ApproachSolver:
                                           + 1e-6 * ocp.range_scale)
             t0 = time.perf_counter()
             sol = self.built.solve(x0=sol.w, lam_x0=sol.lam_x, lam_g0=sol.lam_g)
-            extra_time += time.perf_counter() - t0
+            extra_time += _solve_seconds(sol, time.perf_counter() - t0)
             extra_iters += iterations(sol.stats)
             rounds += 1
             new = _result(ocp, self.spec.name, sol, result.iterations + extra_iters,
@@ -858,6 +861,13 @@ class ApproachSolver:
             result.message += f" (tightened for the dense check over {rounds} re-solve(s): " \
                               f"{tight})"
         return result
+
+
+def _solve_seconds(sol, wall: float) -> float:
+    """The solver's own wall time when it reports one (so a solver instance constructed on
+    first use, e.g. IPOPT's warm-start instance, counts as build, not solve), else ``wall``."""
+    t = sol.stats.get("t_wall_total")
+    return float(t) if t is not None else wall
 
 
 def _doubtful_claim(result: ApproachResult, tol: float) -> bool:

@@ -31,7 +31,6 @@ import math
 import re
 import textwrap
 import time
-import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -292,7 +291,7 @@ class SweepPoint:
     index: int                         # position in the grid (itertools.product order)
     grid_index: tuple[int, ...]
     values: dict[str, float | int]
-    status: str = "invalid"            # "optimal" | "infeasible" | "failed" | "invalid"
+    status: str = "invalid"  # "optimal" | "unverified" | "infeasible" | "failed" | "invalid"
     delta_v_m_s: float | None = None
     solve_time_s: float = 0.0
     iterations: int = 0
@@ -351,7 +350,7 @@ class SweepResult:
         return int(sum(p.iterations for p in self.points))
 
     def counts(self) -> dict[str, int]:
-        out = {s: 0 for s in ("optimal", "infeasible", "failed", "invalid")}
+        out = {s: 0 for s in ("optimal", "unverified", "infeasible", "failed", "invalid")}
         for p in self.points:
             out[p.status] = out.get(p.status, 0) + 1
         return out
@@ -387,18 +386,11 @@ class SweepResult:
 
 
 def _read_file(path: Path) -> dict:
-    """The raw TOML dict of a problem file (the errors of :func:`rvd.config.load_problem`)."""
-    if not path.exists():
-        raise InputError(f"problem file {str(path)!r} does not exist")
-    if not path.is_file():
-        raise InputError(f"problem file {str(path)!r} is not a file")
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: malformed TOML: {exc}") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror}") from None
+    """The raw TOML dict of a problem file (the file checks of :func:`rvd.config.load_problem`:
+    UTF-8 text, BOM, NUL bytes, size, malformed TOML)."""
+    from rvd.config import read_problem_data
+
+    return read_problem_data(path)
 
 
 class _Build:
@@ -434,7 +426,7 @@ class _Build:
 
 def run_sweep(path_or_dict: str | Path | dict, vary: Sequence[tuple[str, float, float, int]],
               progress: Progress | None = None, *, warm: bool = True,
-              verify: bool = True) -> SweepResult:
+              verify: bool = True, force: bool = False) -> SweepResult:
     """Solve the problem file at every point of the grid of ``vary``.
 
     Args:
@@ -443,6 +435,7 @@ def run_sweep(path_or_dict: str | Path | dict, vary: Sequence[tuple[str, float, 
             ``KEY=START:STOP:COUNT``); the grid is every combination of
             ``numpy.linspace(start, stop, count)``.
         progress: called as ``progress(done, total, point)`` after each point.
+        force: lift the size limits of :mod:`rvd.approach.limits` (``rvd sweep --force``).
         warm: warm-start each point from its nearest solved neighbour (False: every point
             cold, from the problem's own initial guess; for comparisons).
         verify: re-integrate each optimal point on the truth model (``rvd solve`` does).
@@ -491,7 +484,7 @@ def run_sweep(path_or_dict: str | Path | dict, vary: Sequence[tuple[str, float, 
                 # ("auto" method/solver resolve per problem: another key may share a build)
                 build = next((b for b in builds if b.solver.accepts(problem)), None)
             if build is None:
-                build = _Build(ApproachSolver(problem), len(builds), len(keys))
+                build = _Build(ApproachSolver(problem, force=force), len(builds), len(keys))
                 builds.append(build)
             else:
                 # a reused build skips build_ocp's boundary-state check: do it here
@@ -531,22 +524,23 @@ def run_sweep(path_or_dict: str | Path | dict, vary: Sequence[tuple[str, float, 
 # --------------------------------------------------------------------------------------------
 
 
-def write_sweep_json(result: SweepResult, path) -> None:
-    """The pinned sweep JSON, written atomically."""
+def sweep_json_text(result: SweepResult) -> str:
+    """The pinned sweep JSON as text."""
     import json
 
-    from rvd.approach.report import _atomic_write
+    return json.dumps(result.to_json(), indent=1, allow_nan=False) + "\n"
 
-    text = json.dumps(result.to_json(), indent=1, allow_nan=False)
 
-    def write(tmp):
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(text + "\n")
+def write_sweep_json(result: SweepResult, path) -> None:
+    """The pinned sweep JSON, written atomically (:func:`rvd.outputs.atomic_write`)."""
+    from rvd.outputs import atomic_write
 
-    _atomic_write(Path(path), write)
+    text = sweep_json_text(result)
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
 _NOT_SOLVED = {"infeasible": ("tab:red", "infeasible"), "failed": ("tab:orange", "failed"),
+               "unverified": ("tab:purple", "unverified"),
                "invalid": ("tab:gray", "invalid input")}
 
 
@@ -569,16 +563,19 @@ def _edges(values: Sequence[float]) -> np.ndarray:
     return np.r_[2 * v[0] - mid[0], mid, 2 * v[-1] - mid[-1]]
 
 
-def plot_sweep(result: SweepResult, path) -> None:
+def plot_sweep(result: SweepResult, path, *, fmt: str | None = None) -> None:
     """The trade curve (one key), a delta-v map (two keys: pcolormesh, unsolved cells masked
     and crossed) or one curve per combination of the other keys against the first (three or
-    more); written atomically to ``path`` (PNG)."""
+    more); written atomically to ``path`` as ``fmt`` (png, pdf, svg; default: from the
+    extension of ``path``)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from rvd.approach.report import _atomic_write
+    from rvd.outputs import atomic_write, figure_format
+
+    fmt = fmt or figure_format(path, "figure")
 
     keys, dv = result.keys, result.delta_v_grid()
     status = np.empty(result.shape, dtype=object)
@@ -627,9 +624,9 @@ def plot_sweep(result: SweepResult, path) -> None:
     fig.tight_layout()
 
     def write(tmp):
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=110, format=fmt)
 
     try:
-        _atomic_write(Path(path), write)
+        atomic_write(path, write)
     finally:
         plt.close(fig)

@@ -3,9 +3,16 @@
 Each module of this package defines one sub-command and registers it with :func:`command`;
 :func:`load_all` imports every module found here, so a new command is a new file
 ``rvd/commands/<name>.py`` and nothing else. ``COMMANDS`` maps a name to
-``(help_text, add_arguments, run)``; ``run(args)`` returns the process exit code. Errors in user
-input are raised as :class:`rvd.errors.InputError` (exit 2) or :class:`rvd.errors.SolveError`
-(exit 3); :func:`rvd.cli.main` prints them as one line.
+``(help_text, add_arguments, run)``; ``run(args)`` returns the process exit code.
+
+Every command runs inside the one error boundary of :func:`rvd.cli.main`, with nothing to do
+to get it: errors in user input are raised as :class:`rvd.errors.InputError` (exit 2), a
+problem that cannot be solved or verified as :class:`rvd.errors.SolveError` (exit 3), and
+printed as one line; any other exception is an internal error (exit 4, one line and a report
+file); SIGINT/SIGTERM end the command with exit 130 within a second. What a command uses from
+:mod:`rvd.outputs`: :class:`~rvd.outputs.OutputSet` for the files it writes (all or none,
+checked before the work), :func:`~rvd.outputs.check_interrupt` in long loops,
+:func:`~rvd.outputs.printable` for user text it prints itself.
 
 This package never imports :mod:`rvd.cli`, so ``python -m rvd.cli`` (which runs ``rvd/cli.py``
 as ``__main__``, a second copy of that module) sees the same registry as ``import rvd.cli``.

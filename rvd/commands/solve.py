@@ -1,4 +1,8 @@
-"""``rvd solve``: solve a fuel-optimal approach problem (``ocp/*.toml``)."""
+"""``rvd solve``: solve a fuel-optimal approach problem (``ocp/*.toml``).
+
+``--json`` and ``--plot`` are written all or none (nothing on a failed solve or an
+interrupt; existing files stay untouched), refused up front when they name an input, each
+other, a folder or an unwritable place; ``--json -`` prints the JSON on stdout."""
 
 from __future__ import annotations
 
@@ -12,8 +16,10 @@ from rvd.errors import InputError
 
 def _solve_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", metavar="FILE.toml", help="approach problem (see ocp/)")
-    p.add_argument("--json", metavar="OUT", help="write the solution as JSON")
-    p.add_argument("--plot", metavar="OUT.png", help="write a figure of the solution")
+    p.add_argument("--json", metavar="OUT",
+                   help="write the solution as JSON (- : to stdout, the summary then on stderr)")
+    p.add_argument("--plot", metavar="OUT.png",
+                   help="write a figure of the solution: .png, .pdf or .svg")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.add_argument("--solver", choices=SOLVERS,
                    help="override [solver] name")
@@ -22,53 +28,79 @@ def _solve_arguments(p: argparse.ArgumentParser) -> None:
                    help="override [horizon] method")
     p.add_argument("--warm-start", metavar="PREVIOUS.json",
                    help="initial guess from a previous solution's JSON")
+    p.add_argument("--force", action="store_true",
+                   help="solve a problem beyond the size limits (rvd.approach.limits)")
 
 
 @command("solve", "Solve a fuel-optimal approach problem (ocp/*.toml); exit 2 on bad input, "
-         "3 if it cannot be solved.", _solve_arguments)
+         "3 if it cannot be solved or verified.", _solve_arguments)
 def run_solve(args: argparse.Namespace) -> int:
+    """Outputs are one atomic set (:class:`rvd.outputs.OutputSet`): checked before the
+    problem is read, written only once the solve succeeded, renamed into place together."""
     import dataclasses
-    from pathlib import Path
+    import sys
 
-    from rvd.approach import solve_problem
-    from rvd.approach.report import plot_result, summary_table, write_json
+    from rvd import outputs
+    from rvd.approach import report, solve_problem
+    from rvd.approach.summary import summary_table, warning_lines
     from rvd.config import load_problem
     from rvd.errors import SolveError
 
-    problem = load_problem(args.file)
-    horizon_changes = {}
-    if args.intervals is not None:
-        if args.intervals < 1:
-            raise InputError(f"--intervals must be >= 1, got {args.intervals}")
-        horizon_changes["intervals"] = args.intervals
-    if args.method is not None:
-        horizon_changes["method"] = args.method
-    if horizon_changes:
-        problem = dataclasses.replace(
-            problem, horizon=dataclasses.replace(problem.horizon, **horizon_changes))
-    for out, label in ((args.json, "--json"), (args.plot, "--plot")):
-        if out is not None and not Path(out).resolve().parent.is_dir():
-            raise InputError(f"{label}: folder of {out!r} does not exist")
-    warm = None
-    if args.warm_start:
-        try:
-            with open(args.warm_start, encoding="utf-8") as fh:
-                warm = json.load(fh)
-            for key in ("t_s", "position_m", "velocity_m_s"):
-                if key not in warm:
-                    raise InputError(f"--warm-start {args.warm_start}: no key {key!r}")
-        except (OSError, json.JSONDecodeError) as exc:
-            raise InputError(f"--warm-start {args.warm_start}: {exc}") from None
-    result = solve_problem(problem, solver=args.solver, warm_start=warm)
-    if result.status != "optimal":
-        raise SolveError(f"{result.status}: {result.message}")
-    if args.json:
-        write_json(result, args.json)
-    if args.plot:
-        plot_result(result, args.plot)
+    out = outputs.OutputSet({"--json": args.json, "--plot": args.plot},
+                            inputs={"FILE.toml": args.file, "--warm-start": args.warm_start},
+                            figures={"--plot"}, stdout={"--json"})
+    if args.intervals is not None and args.intervals < 1:
+        raise InputError(f"--intervals must be >= 1, got {args.intervals}")
+    with out:  # the temporaries exist from here: the folders are writable
+        problem = load_problem(args.file)
+        horizon_changes = {}
+        if args.intervals is not None:
+            horizon_changes["intervals"] = args.intervals
+        if args.method is not None:
+            horizon_changes["method"] = args.method
+        if horizon_changes:
+            problem = dataclasses.replace(
+                problem, horizon=dataclasses.replace(problem.horizon, **horizon_changes))
+        warm = _read_warm_start(args.warm_start) if args.warm_start else None
+        outputs.check_interrupt()
+        result = solve_problem(problem, solver=args.solver, warm_start=warm,
+                               force=args.force)
+        outputs.check_interrupt()  # a solver may return (not raise) after SIGINT
+        if result.status != "optimal":
+            raise SolveError(f"{result.status}: {result.message}")
+        if "--json" in out:
+            out.write_text("--json", report.result_json_text(result))
+        if "--plot" in out:
+            verified = report.verified_of(result)
+            out.write("--plot", lambda tmp: report.plot_result(
+                result, tmp, fmt=out.format("--plot"), verified=verified))
+        out.commit()
     if not args.quiet:
-        print(summary_table(result))
-        if result.verification and not result.verification["within_tolerance"]:
-            print("warning: the verified terminal miss exceeds the problem's tolerance "
-                  "([verification] position_tolerance_m / velocity_tolerance_m_s)")
+        stream = sys.stderr if out.uses_stdout else sys.stdout  # stdout: the JSON alone
+        print(outputs.printable(summary_table(result), newlines=True), file=stream)
+    for line in warning_lines(result):  # --quiet too
+        print(outputs.printable(line), file=sys.stderr)
     return 0
+
+
+def _read_warm_start(path: str) -> dict:
+    """The JSON object of a previous solution (its keys checked; the values are checked
+    against the problem when it is used)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            warm = json.load(fh)
+    except OSError as exc:
+        raise InputError(f"--warm-start {path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"--warm-start {path}: not UTF-8 text ({exc.reason} at byte "
+                         f"{exc.start})") from None
+    except ValueError as exc:  # json.JSONDecodeError, and numbers too large to parse
+        raise InputError(f"--warm-start {path}: not JSON: {exc}") from None
+    if not isinstance(warm, dict):
+        got = "null" if warm is None else type(warm).__name__
+        raise InputError(f"--warm-start {path}: expected a JSON object (the --json output "
+                         f"of rvd solve), got {got}")
+    for key in ("t_s", "position_m", "velocity_m_s"):
+        if key not in warm:
+            raise InputError(f"--warm-start {path}: no key {key!r}")
+    return warm

@@ -28,12 +28,16 @@ def _sweep_arguments(p: argparse.ArgumentParser) -> None:
                    help="a numeric key of the file (horizon.duration_s, initial.position_m[0], "
                    "constraint[1].half_angle_deg ...) and its grid numpy.linspace(START, STOP, "
                    "COUNT); repeat for a grid of every combination")
-    p.add_argument("--json", metavar="OUT", help="write every point as JSON")
+    p.add_argument("--json", metavar="OUT",
+                   help="write every point as JSON (- : to stdout, the table then on stderr)")
     p.add_argument("--plot", metavar="OUT.png",
-                   help="write the trade curve (one key) or delta-v map (two keys)")
+                   help="write the trade curve (one key) or delta-v map (two keys): .png, "
+                        ".pdf or .svg")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no table")
     p.add_argument("--no-verify", action="store_true",
                    help="skip the truth-model re-integration of each optimal point")
+    p.add_argument("--force", action="store_true",
+                   help="lift the problem-size limits (rvd.approach.limits) for every point")
 
 
 def _format_value(v) -> str:
@@ -98,31 +102,42 @@ def summary_table(result) -> str:
          "(--vary KEY=START:STOP:COUNT); exit 2 on bad input, 3 if no point solved.",
          _sweep_arguments)
 def run_sweep_command(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from rvd.approach.sweep import parse_vary, plot_sweep, run_sweep, write_sweep_json
+    from rvd import outputs
+    from rvd.approach import sweep
     from rvd.errors import SolveError
 
-    vary = [parse_vary(text) for text in args.vary]
+    out = outputs.OutputSet({"--json": args.json, "--plot": args.plot},
+                            inputs={"FILE.toml": args.file}, figures={"--plot"},
+                            stdout={"--json"})
+    vary = [sweep.parse_vary(text) for text in args.vary]
     if not vary:
         raise InputError("nothing to sweep: give at least one --vary KEY=START:STOP:COUNT")
-    for out, label in ((args.json, "--json"), (args.plot, "--plot")):
-        if out is not None and not Path(out).resolve().parent.is_dir():
-            raise InputError(f"{label}: folder of {out!r} does not exist")
-        if out is not None and Path(out).is_dir():
-            raise InputError(f"{label}: {out!r} is a folder, not a file")
+    stream = sys.stderr if out.uses_stdout else sys.stdout  # stdout: the JSON alone
     bar = _ProgressBar(sys.stderr) if not args.quiet and sys.stderr.isatty() else None
-    try:
-        result = run_sweep(args.file, vary, progress=bar, verify=not args.no_verify)
-    finally:
+
+    def progress(done, total, point):
+        outputs.check_interrupt()  # between points: SIGINT ends the sweep, nothing written
         if bar is not None:
-            bar.close()
-    if args.json:
-        write_sweep_json(result, args.json)
-    if args.plot:
-        plot_sweep(result, args.plot)
+            bar(done, total, point)
+
+    with out:  # the temporaries exist from here: the folders are writable
+        try:
+            result = sweep.run_sweep(args.file, vary, progress=progress,
+                                     verify=not args.no_verify, force=args.force)
+        finally:
+            if bar is not None:
+                bar.close()
+        if "--json" in out:
+            out.write_text("--json", sweep.sweep_json_text(result))
+        if "--plot" in out:
+            from rvd.approach.report import quiet_matplotlib
+
+            with quiet_matplotlib():  # no glyph warnings on stderr
+                out.write("--plot", lambda tmp: sweep.plot_sweep(result, tmp,
+                                                                 fmt=out.format("--plot")))
+        out.commit()  # also when no point solved: the record says why
     if not args.quiet:
-        print(summary_table(result))
+        print(outputs.printable(summary_table(result), newlines=True), file=stream)
     counts = result.counts()
     if counts["optimal"] == 0:
         first = next((p for p in result.points if p.message), None)
