@@ -68,6 +68,7 @@ from pathlib import Path
 from typing import Any
 
 from rvd.approach.constraints import CONSTRAINT_TYPES, ENFORCE, PathConstraint
+from rvd.approach.objectives import OBJECTIVE_TYPES
 from rvd.approach.problem import (
     SOLVER_OPTION_RANGES,
     Horizon,
@@ -76,15 +77,19 @@ from rvd.approach.problem import (
     Waypoint,
     check_solver_options,
 )
+from rvd.dynamics.relative_motion import MODELS as RELATIVE_MODELS
 from rvd.errors import InputError
+from rvd.gravity import FIELD_NAMES
+from rvd.transcription.grid import CONTROLS
+from rvd.transcription.shooting import INTEGRATORS
 from rvd.transcription.solvers import SOLVER_TYPES
 from rvd.transcription.transcribe import METHODS as TRANSCRIPTION_METHODS
 
-MODELS = ("cw", "linear", "nonlinear")
+MODELS = RELATIVE_MODELS
 METHODS = ("auto", *TRANSCRIPTION_METHODS)
 SOLVERS = ("auto", *SOLVER_TYPES)
-OBJECTIVES = ("fuel-l1", "fuel-l2", "energy", "time")
-GRAVITY = ("point_mass", "j2", "egm96")
+OBJECTIVES = tuple(OBJECTIVE_TYPES)
+GRAVITY = FIELD_NAMES
 GUESSES = ("straight-line", "cw-natural", "zero")
 
 #: a problem file is a few kB; anything above this is not one (and is not read into memory)
@@ -303,8 +308,8 @@ def _read_horizon(h: _Table, objective_has_time: bool) -> Horizon:
         intervals=h.integer("intervals", 100, minimum=1),
         method=method,
         degree=degree,
-        control=h.string("control", "zoh", ("zoh", "linear")),
-        integrator=h.string("integrator", "rk4", ("rk4", "rkg")),
+        control=h.string("control", "zoh", CONTROLS),
+        integrator=h.string("integrator", "rk4", INTEGRATORS),
         substeps=h.integer("substeps", 1, minimum=1),
     )
     h.done()

@@ -47,6 +47,7 @@ import casadi as ca
 
 from rvd.errors import InputError
 from rvd.model import ModelDescription
+from rvd.transcription.shooting import INTEGRATORS
 
 __all__ = ["UNITS", "FunctionInfo", "function", "function_info", "function_names",
            "functions", "model", "model_names", "models"]
@@ -56,7 +57,7 @@ FIELDS = ("point_mass", "j2", "egm96")
 #: Relative-motion models with a field (CW has no field).
 FIELD_MODELS = ("linear", "nonlinear")
 #: One-step integrators registered for the CW and augmented models.
-STEP_METHODS = ("rk4", "rkg")
+STEP_METHODS = INTEGRATORS  # the RK one-step methods (rvd.transcription.shooting)
 
 _XV = "m (0:3), m/s (3:6)"
 _XV_RATE = "m/s (0:3), m/s^2 (3:6)"

@@ -37,17 +37,18 @@ import casadi as ca
 import numpy as np
 
 from rvd.approach.constraints import PathConstraint
+from rvd.integrators import CVODES_METHOD, check_dynamics
 
 # The private helpers keep the dense flight on exactly the recipe of propagate/
 # truth_step_function (signature check, Adams-Moulton CVODES), so that its node states are
 # those of verify.
-from rvd.integrators import CVODES_METHOD, check_dynamics
+from rvd.transcription.grid import CONTROLS
 
 __all__ = ["INTERPOLATIONS", "DenseTrajectory", "dense_margins", "distance_to_ellipsoid",
            "fly_dense"]
 
 #: Control interpolations :func:`fly_dense` accepts (a transcription's ``control``).
-INTERPOLATIONS = ("zoh", "linear")
+INTERPOLATIONS = CONTROLS  # the control parametrizations (rvd.transcription.grid)
 
 _MAX_NUM_STEPS = 100_000
 _DENSE_CACHE: OrderedDict[tuple, tuple[ca.Function, ca.Function]] = OrderedDict()
