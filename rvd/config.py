@@ -423,12 +423,17 @@ def parse_problem(data: dict, source: str = "<string>") -> Problem:
     horizon = _read_horizon(top.table("horizon"), "time" in objective_weights)
     initial = top.table("initial")
     r0, v0 = initial.vector("position_m"), initial.vector("velocity_m_s")
+    _check_relative_state("initial", r0, v0)
     initial.done()
     final = top.table("final")
     rf, vf = final.vector("position_m"), final.vector("velocity_m_s")
+    _check_relative_state("final", rf, vf)
     final.done()
     thrust = top.table("thrust")
     max_accel = thrust.number("max_accel_m_s2", positive=True)
+    if max_accel > MAX_ACCEL_M_S2:
+        raise InputError(f"thrust.max_accel_m_s2 = {max_accel:g} m/s^2 is above "
+                         f"{MAX_ACCEL_M_S2:g} m/s^2 (10 g): not a rendezvous thruster")
     limit = thrust.string("limit", "per-axis", ("per-axis", "norm"))
     thrust.done()
     if "fuel-l1" in objective_weights and limit != "per-axis":
@@ -489,6 +494,24 @@ def parse_problem(data: dict, source: str = "<string>") -> Problem:
         initial_guess=guess, verification_model=verification_model,
         position_tolerance_m=pos_tol, velocity_tolerance_m_s=vel_tol,
     )
+
+
+#: The largest thrust acceleration a problem file may give [m/s^2] (10 g).
+MAX_ACCEL_M_S2 = 98.0665
+#: The largest relative position and speed of a boundary state: the relative-motion models
+#: are for proximity operations, far inside an orbit's radius [m], [m/s].
+MAX_RANGE_M = 1.0e6
+MAX_SPEED_M_S = 1.0e3
+
+
+def _check_relative_state(table: str, r, v) -> None:
+    if max(abs(c) for c in r) > MAX_RANGE_M:
+        raise InputError(f"{table}.position_m = {list(r)}: a component is beyond "
+                         f"{MAX_RANGE_M:g} m (the relative-motion models are for proximity "
+                         "operations)")
+    if max(abs(c) for c in v) > MAX_SPEED_M_S:
+        raise InputError(f"{table}.velocity_m_s = {list(v)}: a component is beyond "
+                         f"{MAX_SPEED_M_S:g} m/s")
 
 
 def read_problem_data(path: str | Path) -> dict:

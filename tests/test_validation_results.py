@@ -5,6 +5,7 @@ checked infeasibility claims. Each test fails on the code before the fix."""
 import copy
 import dataclasses
 import math
+import re
 import time
 import tomllib
 from pathlib import Path
@@ -544,3 +545,22 @@ def test_long_margin_lists_are_condensed():
     assert "5 more constraints" in margin_lines[-1]
     # the worst (largest sphere, index 14) is listed first
     assert "constraint[14]" in margin_lines[0]
+
+
+@pytest.mark.parametrize("old,new,match", [
+    ("max_accel_m_s2 = 0.005", "max_accel_m_s2 = 1e300", "thrust.max_accel_m_s2"),
+    ("position_m = [-1000.0, 0.0, 0.0]", "position_m = [-1e9, 0.0, 0.0]", "initial.position_m"),
+    ("velocity_m_s = [0.0, 0.0, 0.0]\n\n[final]", "velocity_m_s = [0.0, 5e3, 0.0]\n\n[final]",
+     "initial.velocity_m_s"),
+])
+def test_magnitudes_beyond_physical_sense_are_bad_input(tmp_path, old, new, match):
+    """Found by the fuzz test: 1e300 m/s^2 reached IPOPT (NaN in the Jacobian, CasADi warnings
+    on stderr, and a hint asking whether 1e300 was too small)."""
+    from rvd.config import load_problem
+
+    text = (ROOT / "ocp" / "vbar_approach.toml").read_text()
+    assert old in text
+    path = tmp_path / "p.toml"
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(InputError, match=re.escape(match)):
+        load_problem(path)

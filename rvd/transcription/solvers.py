@@ -109,7 +109,11 @@ class Ipopt(SolverSpec):
                           "warm_start_slack_bound_push": push,
                           "warm_start_slack_bound_frac": push,
                           "warm_start_mult_bound_push": push})
-        return self._merge({"ipopt": ipopt, "print_time": False, "error_on_fail": False})
+        # show_eval_warnings False: a NaN met during the iterations is IPOPT's to handle (it
+        # backtracks, or stops with Invalid_Number_Detected); CasADi's own warning lines would
+        # reach the user's terminal raw
+        return self._merge({"ipopt": ipopt, "print_time": False, "error_on_fail": False,
+                            "show_eval_warnings": False})
 
 
 @dataclass(frozen=True)
@@ -124,6 +128,7 @@ class Fatrop(SolverSpec):
         required = {"structure_detection": "auto", "equality": builder.equality(),
                     "expand": True}
         return self._merge({"fatrop": fatrop, "print_time": False, "error_on_fail": False,
+                            "show_eval_warnings": False,
                             **required}, required)
 
 
