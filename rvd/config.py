@@ -234,9 +234,11 @@ def _read_target(t: _Table) -> TargetOrbit:
                 raise InputError(f"{t.key(key)} conflicts with {t.key('altitude_m')} "
                                  "(altitude_m means a circular orbit)")
         a = R_EARTH + t.number("altitude_m", positive=True)
+        _at_most(t.key("altitude_m"), a - R_EARTH, MAX_ORBIT_RADIUS_M, "m")
         e = 0.0
     elif t.has("semi_major_axis_m"):
         a = t.number("semi_major_axis_m", positive=True)
+        _at_most(t.key("semi_major_axis_m"), a, MAX_ORBIT_RADIUS_M, "m")
         e = t.number("eccentricity", 0.0, nonnegative=True)
         if e >= 1.0:
             raise InputError(f"{t.key('eccentricity')} must be < 1 (closed orbit), got {e}")
@@ -287,12 +289,14 @@ def _read_horizon(h: _Table, objective_has_time: bool) -> Horizon:
                              f"minimizes time: use {h.key('max_duration_s')}")
         duration = None
         max_duration = h.number("max_duration_s", positive=True)
+        _at_least(h.key("max_duration_s"), max_duration, MIN_DURATION_S, "s")
         min_duration = h.number("min_duration_s", 0.0, nonnegative=True)
         if min_duration >= max_duration:
             raise InputError(f"{h.key('min_duration_s')} must be below "
                              f"{h.key('max_duration_s')}")
     else:
         duration = h.number("duration_s", positive=True)
+        _at_least(h.key("duration_s"), duration, MIN_DURATION_S, "s")
         if h.has("max_duration_s") or h.has("min_duration_s"):
             raise InputError(f"{h.key('max_duration_s')} applies only to an objective with "
                              "time; this problem has a fixed duration_s")
@@ -347,12 +351,20 @@ def _read_constraint(c: _Table, index: int) -> PathConstraint:
         default = ... if default is None else default
         if kind_of_value == "vector":
             params[key] = c.vector(key, list(default) if default is not ... else ...)
+            if key.endswith("_m") and max(abs(v) for v in params[key]) > MAX_RANGE_M:
+                raise InputError(f"{c.key(key)} = {list(params[key])}: a component is beyond "
+                                 f"{MAX_RANGE_M:g} m (proximity operations)")
+            if key == "semi_axes_m":
+                _at_least(c.key(key), min(params[key]), MIN_LENGTH_M, "m")
         elif kind_of_value == "enforce":
             params[key] = c.string(key, default, ENFORCE)
         elif kind_of_value == "time":
             params[key] = c.number(key, default, nonnegative=True, allow_inf=True)
         elif kind_of_value == "positive":
             params[key] = c.number(key, default, positive=True)
+            if key.endswith("_m"):
+                _at_least(c.key(key), params[key], MIN_LENGTH_M, "m")
+                _at_most(c.key(key), params[key], MAX_RANGE_M, "m")
         else:
             params[key] = c.number(key, default)
     c.done()
@@ -431,6 +443,7 @@ def parse_problem(data: dict, source: str = "<string>") -> Problem:
     final.done()
     thrust = top.table("thrust")
     max_accel = thrust.number("max_accel_m_s2", positive=True)
+    _at_least("thrust.max_accel_m_s2", max_accel, MIN_ACCEL_M_S2, "m/s^2")
     if max_accel > MAX_ACCEL_M_S2:
         raise InputError(f"thrust.max_accel_m_s2 = {max_accel:g} m/s^2 is above "
                          f"{MAX_ACCEL_M_S2:g} m/s^2 (10 g): not a rendezvous thruster")
@@ -502,6 +515,25 @@ MAX_ACCEL_M_S2 = 98.0665
 #: are for proximity operations, far inside an orbit's radius [m], [m/s].
 MAX_RANGE_M = 1.0e6
 MAX_SPEED_M_S = 1.0e3
+
+
+#: The smallest thrust acceleration [m/s^2] (electric propulsion is ~1e-5 .. 1e-4).
+MIN_ACCEL_M_S2 = 1e-7
+#: The largest target orbit radius (altitude or semi-major axis) [m]: ~2.6 x the Moon's.
+MAX_ORBIT_RADIUS_M = 1.0e9
+#: The shortest horizon [s] and the smallest corridor length (radius, semi-axis) [m].
+MIN_DURATION_S = 1.0
+MIN_LENGTH_M = 1e-3
+
+
+def _at_least(key: str, value: float, low: float, unit: str) -> None:
+    if value < low:
+        raise InputError(f"{key} = {value:g} {unit} is below {low:g} {unit}")
+
+
+def _at_most(key: str, value: float, high: float, unit: str) -> None:
+    if value > high:
+        raise InputError(f"{key} = {value:g} {unit} is above {high:g} {unit}")
 
 
 def _check_relative_state(table: str, r, v) -> None:

@@ -61,6 +61,10 @@ def run_solve(args: argparse.Namespace) -> int:
         if horizon_changes:
             problem = dataclasses.replace(
                 problem, horizon=dataclasses.replace(problem.horizon, **horizon_changes))
+        if args.json == "-" and problem.solver_options.get("print_level", 0) > 0:
+            raise InputError("--json - writes the JSON to stdout, where [solver] print_level "
+                             f"= {problem.solver_options['print_level']} would print the "
+                             "solver's log too: use a file for --json, or print_level = 0")
         warm = _read_warm_start(args.warm_start) if args.warm_start else None
         outputs.check_interrupt()
         result = solve_problem(problem, solver=args.solver, warm_start=warm,
