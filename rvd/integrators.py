@@ -430,6 +430,33 @@ def _check_tolerances(rtol: float, atol: float, max_num_steps: int) -> None:
         raise ValueError(f"max_num_steps must be a positive int; got {max_num_steps}")
 
 
+def time_scaled_cvodes(f: ca.Function, tout, rtol: float, atol: float, max_num_steps: int,
+                       name: str, caller: str = "time_scaled_cvodes"):
+    r"""CVODES (Adams) on :math:`dx/d\tau = h\,f(x, u, p)`, :math:`\tau \in [0, 1]`, with
+    the parameter vector ``[u; p; h]`` and output at ``tout`` (fractions of the step): the
+    one recipe of the truth propagations (:func:`truth_step_function`,
+    :func:`rvd.approach.dense.fly_dense`). ``f`` is called with SX, or MX if it refuses SX."""
+    nx, nu, n_p = check_dynamics(f)
+    opts = {
+        "reltol": float(rtol),
+        "abstol": float(atol),
+        "max_num_steps": int(max_num_steps),
+        "linear_multistep_method": CVODES_METHOD,
+    }
+    error: Exception | None = None
+    for sym in (ca.SX, ca.MX):
+        x = sym.sym("x", nx)
+        theta = sym.sym("u_p_h", nu + n_p + 1)  # one symbolic parameter vector: [u; p; h]
+        try:
+            xdot = f(x, theta[:nu], theta[nu : nu + n_p])
+        except (RuntimeError, NotImplementedError, TypeError) as err:  # f rejects SX
+            error = err
+            continue
+        dae = {"x": x, "p": theta, "ode": theta[nu + n_p] * xdot}
+        return ca.integrator(name, "cvodes", dae, 0.0, tout, opts)
+    raise RuntimeError(f"{caller}: cannot evaluate {f.name()!r}: {error}")
+
+
 def truth_step_function(
     f: ca.Function, rtol: float = 1e-12, atol: float = 1e-12, max_num_steps: int = 100_000
 ) -> ca.Function:
@@ -470,27 +497,8 @@ def truth_step_function(
         return hit[1]
 
     base = _c_identifier(f.name())
-    opts = {
-        "reltol": float(rtol),
-        "abstol": float(atol),
-        "max_num_steps": int(max_num_steps),
-        "linear_multistep_method": CVODES_METHOD,
-    }
-    error: Exception | None = None
-    integ = None
-    for sym in (ca.SX, ca.MX):
-        x = sym.sym("x", nx)
-        theta = sym.sym("u_p_h", nu + n_p + 1)  # one symbolic parameter vector: [u; p; h]
-        try:
-            xdot = f(x, theta[:nu], theta[nu : nu + n_p])
-        except (RuntimeError, NotImplementedError, TypeError) as err:  # f rejects SX
-            error = err
-            continue
-        dae = {"x": x, "p": theta, "ode": theta[nu + n_p] * xdot}
-        integ = ca.integrator(f"{base}_cvodes", "cvodes", dae, 0.0, 1.0, opts)
-        break
-    if integ is None:
-        raise RuntimeError(f"truth_step_function: cannot evaluate {f.name()!r}: {error}")
+    integ = time_scaled_cvodes(f, 1.0, rtol, atol, max_num_steps, f"{base}_cvodes",
+                               "truth_step_function")
 
     x0, u, p = _symbols(f, ca.MX, ("x0", "u", "p"))
     h = ca.MX.sym("h")

@@ -37,7 +37,7 @@ import casadi as ca
 import numpy as np
 
 from rvd.approach.constraints import PathConstraint
-from rvd.integrators import CVODES_METHOD, check_dynamics
+from rvd.integrators import check_dynamics, time_scaled_cvodes
 
 # The private helpers keep the dense flight on exactly the recipe of propagate/
 # truth_step_function (signature check, Adams-Moulton CVODES), so that its node states are
@@ -117,22 +117,8 @@ def _dense_step_function(f: ca.Function, points_per_interval: int, rtol: float,
     nx, nu, n_p = check_dynamics(f)
     m = int(points_per_interval)
     tout = [j / (m + 1) for j in range(1, m + 1)] + [1.0]
-    opts = {"reltol": float(rtol), "abstol": float(atol), "max_num_steps": _MAX_NUM_STEPS,
-            "linear_multistep_method": CVODES_METHOD}
-    integ, error = None, None
-    for sym in (ca.SX, ca.MX):
-        x = sym.sym("x", nx)
-        theta = sym.sym("u_p_h", nu + n_p + 1)
-        try:
-            xdot = f(x, theta[:nu], theta[nu:nu + n_p])
-        except (RuntimeError, NotImplementedError, TypeError) as err:  # f rejects SX
-            error = err
-            continue
-        dae = {"x": x, "p": theta, "ode": theta[nu + n_p] * xdot}
-        integ = ca.integrator(f"{f.name()}_cvodes_dense", "cvodes", dae, 0.0, tout, opts)
-        break
-    if integ is None:
-        raise RuntimeError(f"fly_dense: cannot evaluate {f.name()!r}: {error}")
+    integ = time_scaled_cvodes(f, tout, rtol, atol, _MAX_NUM_STEPS,
+                               f"{f.name()}_cvodes_dense", "fly_dense")
     x0 = ca.MX.sym("x0", nx)
     u = ca.MX.sym("u", nu)
     p = ca.MX.sym("p", n_p)
