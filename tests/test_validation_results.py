@@ -564,3 +564,16 @@ def test_magnitudes_beyond_physical_sense_are_bad_input(tmp_path, old, new, matc
     path.write_text(text.replace(old, new, 1))
     with pytest.raises(InputError, match=re.escape(match)):
         load_problem(path)
+
+
+def test_no_thrust_hint_for_an_iteration_limit():
+    """Found by the fuzz test: the 'is max_accel too small?' hint followed an iteration limit,
+    where nothing about the thrust was shown."""
+    from rvd.approach import solve_problem
+    from rvd.config import load_problem
+
+    p = load_problem(ROOT / "ocp" / "rbar_cone_approach.toml")
+    p = dataclasses.replace(p, solver="ipopt", solver_options={"max_iter": 2})
+    r = solve_problem(p, verify_solution=False)
+    assert r.status == "failed" and "iteration limit" in r.message
+    assert "too small" not in r.message

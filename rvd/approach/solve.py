@@ -590,7 +590,8 @@ def _describe_failure(status: str, name: str, ret: str, worst: list[dict], stats
     for v in shown[:6]:
         lines.append(f"  {v['group']}: violated by {v['violation']:.4g} (physical units; "
                      f"{v['scaled_violation']:.2g} of its scale) at t = {v['time_s']:.1f} s")
-    if _hint_applies(worst, scaled, tol):
+    if status == "infeasible" and _hint_applies(worst, scaled, tol):
+        # (an iteration limit or a solver failure proves nothing about the thrust)
         lines.append(f"  (the dynamics cannot join the initial and final states: is "
                      f"thrust.max_accel_m_s2 = {problem.max_accel_m_s2:g} m/s^2 too small for "
                      "the duration, or a corridor too tight?)")
