@@ -192,8 +192,7 @@ class ModelDescription:
 
     def block(self, name: str) -> Block:
         kind, _ = self._where(name)
-        blocks = {"x": self.states, "u": self.controls, "p": self.parameters}[kind]
-        return next(b for b in blocks if b.name == name)
+        return next(b for b in self.blocks(kind) if b.name == name)
 
     def slice(self, name: str) -> slice:
         """The slice of block ``name`` in its vector (x, u or p)."""
@@ -211,35 +210,26 @@ class ModelDescription:
             raise InputError(f"model {self.name!r}: block {name!r} is in {kind}; pass {kind}=")
         return vec[sl]
 
-    @property
-    def state_labels(self) -> tuple[str, ...]:
-        return tuple(lbl for b in self.states for lbl in b.labels)
+    def labels(self, kind: str) -> tuple[str, ...]:
+        """One label per component of ``kind`` (``"x"``, ``"u"``, ``"p"``)."""
+        return tuple(lbl for b in self.blocks(kind) for lbl in b.labels)
 
-    @property
-    def state_units(self) -> tuple[str, ...]:
-        return tuple(b.unit for b in self.states for _ in range(b.size))
+    def units(self, kind: str) -> tuple[str, ...]:
+        """The unit of every component of ``kind``."""
+        return tuple(b.unit for b in self.blocks(kind) for _ in range(b.size))
 
-    @property
-    def control_labels(self) -> tuple[str, ...]:
-        return tuple(lbl for b in self.controls for lbl in b.labels)
-
-    @property
-    def control_units(self) -> tuple[str, ...]:
-        return tuple(b.unit for b in self.controls for _ in range(b.size))
-
-    @property
-    def parameter_labels(self) -> tuple[str, ...]:
-        return tuple(lbl for b in self.parameters for lbl in b.labels)
-
-    @property
-    def parameter_units(self) -> tuple[str, ...]:
-        return tuple(b.unit for b in self.parameters for _ in range(b.size))
+    state_labels = property(lambda self: self.labels("x"))
+    state_units = property(lambda self: self.units("x"))
+    control_labels = property(lambda self: self.labels("u"))
+    control_units = property(lambda self: self.units("u"))
+    parameter_labels = property(lambda self: self.labels("p"))
+    parameter_units = property(lambda self: self.units("p"))
 
     def scale_vector(self, kind: str, overrides: Mapping[str, float | Iterable[float]] | None
                      = None) -> np.ndarray:
         """Per-component scale of ``kind`` (``"x"``, ``"u"``, ``"p"``) from the blocks'
         typical scales, with ``overrides`` by block name."""
-        blocks = {"x": self.states, "u": self.controls, "p": self.parameters}[kind]
+        blocks = self.blocks(kind)
         overrides = dict(overrides or {})
         parts = []
         for b in blocks:

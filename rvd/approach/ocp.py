@@ -435,10 +435,6 @@ def _control_guess(ctrl: ControlModel) -> np.ndarray:
     return u_guess
 
 
-def _numeric_time(t) -> float | None:
-    return float(t) if isinstance(t, float | int) else None
-
-
 def check_boundary_states(problem: Problem, eps: float) -> None:
     """An initial, final or waypoint state that violates a constraint is an input error."""
     T = _horizon_length(problem)
@@ -603,10 +599,7 @@ def constraint_points(ocp: ApproachOCP, c) -> list[int]:
     for i, pt in enumerate(ocp.traj.points):
         if i == 0 and c.state_only:
             continue
-        t_num = _numeric_time(pt.time)
-        if t_num is None:
-            t_num = ocp.traj.grid.numeric_time(0, 0.0) if pt.time is None else \
-                ocp.traj.grid._numeric_or_nan(pt.time)
+        t_num = ocp.traj.grid.numeric_time_of(pt.time)  # nan: free time (full windows)
         if not math.isfinite(t_num) or c.in_window(t_num, T):
             out.append(i)
     return out

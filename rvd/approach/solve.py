@@ -679,6 +679,7 @@ class ApproachSolver:
         self.build_time_s = time.perf_counter() - t0
         self.builds = 1
         self._fresh = True  # the builder holds the build problem's guesses
+        self._build_reported = False
         self._retry_solvers: dict[str, Any] = {}
 
     @property
@@ -749,10 +750,10 @@ class ApproachSolver:
             solve_time += _solve_seconds(sol, time.perf_counter() - t_b)
             iters += iterations(sol.stats)
             plume_rounds += 1
-        build_time = self.build_time_s if not hasattr(self, "_reported") else 0.0
+        build_time = 0.0 if self._build_reported else self.build_time_s
         result = _result(ocp, self.spec.name, sol, iters, solve_time, build_time, plume_rounds,
                          tol=self.spec.tol)
-        self._reported = True
+        self._build_reported = True  # the build time goes with the first result only
         if result.status != "optimal" and _doubtful_claim(result, self.spec.tol):
             result, sol = self._retry(result, sol)
         result.method_reason = self.method_reason

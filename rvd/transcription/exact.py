@@ -32,13 +32,13 @@ from rvd.transcription.collocation import Interval
 from rvd.transcription.grid import TranscriptionGrid
 from rvd.transcription.trajectory import QuadratureNode
 
-__all__ = ["exact_zoh_interval", "lti_function", "lti_matrices", "zoh_transition"]
+__all__ = ["exact_zoh_interval", "lti_function", "zoh_transition"]
 
 
 def lti_function(f: ca.Function) -> ca.Function:
     """``rvd_lti_matrices(p) -> (A, B, c)`` of ``f(x, u, p) = A(p) x + B(p) u + c(p)``;
     InputError if ``f`` is not affine in (x, u) for every p."""
-    nx, nu, n_p = f.size1_in(0), f.size1_in(1), f.numel_in(2)
+    nx, nu = f.size1_in(0), f.size1_in(1)
     x = ca.SX.sym("x", nx)
     u = ca.SX.sym("u", nu)
     p = ca.SX.sym("p", f.sparsity_in(2))
@@ -49,15 +49,7 @@ def lti_function(f: ca.Function) -> ca.Function:
         raise InputError(f"method 'exact-zoh' needs dynamics linear in the state and control; "
                          f"{f.name()!r} is not")
     c = ca.substitute(xdot, z, ca.DM.zeros(nx + nu))
-    return ca.Function("rvd_lti_matrices", [p], [jac_x, jac_u, c], ["p"], ["A", "B", "c"]) \
-        if n_p else ca.Function("rvd_lti_matrices", [p], [jac_x, jac_u, c])
-
-
-def lti_matrices(f: ca.Function, p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(A, B, c)`` of ``f(x, u, p) = A x + B u + c`` at the numeric parameter value ``p``."""
-    nx, nu = f.size1_in(0), f.size1_in(1)
-    A, B, c = (np.asarray(v, float) for v in lti_function(f)(ca.DM(p)))
-    return A, B.reshape(nx, nu), c.reshape(nx)
+    return ca.Function("rvd_lti_matrices", [p], [jac_x, jac_u, c], ["p"], ["A", "B", "c"])
 
 
 def zoh_transition(A: np.ndarray, B: np.ndarray, c: np.ndarray | None, h: float):

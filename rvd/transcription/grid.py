@@ -397,35 +397,25 @@ class TranscriptionGrid:
         return self.f.call([x, u, self.p])[0]
 
     def builder_is_parameter(self, expr) -> bool:
-        """Is ``expr`` an expression of NLP parameters only (no decision variables)?"""
+        """Is ``expr`` free of decision variables (a number or NLP parameters only)?"""
         if isinstance(expr, numbers.Real):
             return True
-        syms = [prm.sym for prm in self.builder._parameters.values()]
-        return bool(syms) and not ca.depends_on(
-            ca.vertcat(expr), ca.vertcat(*[v.w for v in self.builder._variables])) \
-            if self.builder._variables else True
+        variables = self.builder._variables
+        return not variables or not ca.depends_on(ca.vertcat(expr),
+                                                  ca.vertcat(*[v.w for v in variables]))
 
-    def _numeric_or_nan(self, t) -> float:
-        """:meth:`_numeric`, or nan where the time is a decision variable (free time)."""
-        try:
-            return self._numeric(t)
-        except (InputError, RuntimeError):
-            return math.nan
+    def numeric_time_of(self, t) -> float:
+        """A point's time as a number: itself, or (a time made by :meth:`time`) its value at
+        the nominal horizon; nan where it is a decision variable (free time)."""
+        if isinstance(t, numbers.Real | ca.DM):
+            return float(t)
+        return self._time_numeric.get(id(t), math.nan)
 
     def _numeric(self, t) -> float:
-        """A point's time as a number: itself, or evaluated with the nominal horizon."""
-        if isinstance(t, numbers.Real):
-            return float(t)
-        if isinstance(t, ca.DM):
-            return float(t)
-        known = self._time_numeric.get(id(t))
-        if known is not None:
-            return known
-        if self._T_num is None or isinstance(self.T, numbers.Real) or self.T is None:
+        value = self.numeric_time_of(t)
+        if math.isnan(value):
             raise InputError("time-varying parameters need a numeric time at each point")
-        value = ca.evalf(ca.substitute(ca.vertcat(t), ca.vertcat(self.T),
-                                       ca.vertcat(self._T_num)))
-        return float(value)
+        return value
 
     # ------------------------------------------------------------------ continuity
 
