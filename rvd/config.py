@@ -62,7 +62,6 @@ from __future__ import annotations
 
 import difflib
 import math
-import tomllib
 import unicodedata
 from pathlib import Path
 from typing import Any
@@ -77,6 +76,7 @@ from rvd.approach.problem import (
     Waypoint,
     check_solver_options,
 )
+from rvd.datafile import MAX_FILE_BYTES, read_toml
 from rvd.dynamics.relative_motion import MODELS as RELATIVE_MODELS
 from rvd.errors import InputError
 from rvd.gravity import FIELD_NAMES
@@ -92,8 +92,6 @@ OBJECTIVES = tuple(OBJECTIVE_TYPES)
 GRAVITY = FIELD_NAMES
 GUESSES = ("straight-line", "cw-natural", "zero")
 
-#: a problem file is a few kB; anything above this is not one (and is not read into memory)
-MAX_FILE_BYTES = 1_000_000
 #: ``name`` is echoed in titles, summaries and file names
 MAX_NAME_CHARS = 200
 #: angle keys of ``[target]`` and their accepted range [deg]
@@ -546,59 +544,12 @@ def _check_relative_state(table: str, r, v) -> None:
                          f"{MAX_SPEED_M_S:g} m/s")
 
 
-def read_problem_data(path: str | Path) -> dict:
+def read_problem_data(path: str | Path, kind: str = "problem") -> dict:
     """The raw TOML document (a dict) of a problem file, with the file checks of
-    :func:`load_problem` (exists, a regular file, at most :data:`MAX_FILE_BYTES`, UTF-8 text
-    without NUL bytes, a leading byte-order mark dropped, well-formed TOML); every error is an
-    :class:`InputError` naming the file."""
-    try:
-        path = Path(path)
-        label = str(path)
-        if not path.exists():
-            raise InputError(f"problem file {label!r} does not exist")
-        if not path.is_file():
-            raise InputError(f"problem file {label!r} is not a file")
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise InputError(f"{path}: {size} bytes is too large for a problem file (at most "
-                             f"{MAX_FILE_BYTES})")
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except ValueError as exc:  # e.g. an embedded NUL in the path
-        if isinstance(exc, InputError):
-            raise
-        raise InputError(f"problem file {str(path)!r}: {exc}") from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise InputError(f"{path}: too large for a problem file (more than {MAX_FILE_BYTES} "
-                         "bytes)")
-    text = _decode(raw, path)
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: malformed TOML: {exc}") from None
-    except RecursionError:  # deeply nested arrays or tables
-        raise InputError(f"{path}: malformed TOML: nested too deeply") from None
-
-
-def _decode(raw: bytes, path: Path) -> str:
-    """UTF-8 text of a problem file; a leading byte-order mark is dropped (Windows editors
-    write one), NUL bytes and invalid UTF-8 are refused with the offset of the first."""
-    if raw.startswith(b"\xef\xbb\xbf"):
-        raw = raw[3:]
-    if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
-        raise InputError(f"{path}: UTF-16 text (it starts with a UTF-16 byte-order mark): save "
-                         "it as UTF-8")
-    nul = raw.find(b"\x00")
-    if nul >= 0:
-        raise InputError(f"{path}: not a text file (NUL byte at offset {nul}): a problem file "
-                         "is UTF-8 TOML")
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
-                         f"{exc.start}): save it as UTF-8") from None
+    :func:`rvd.datafile.read_toml` (exists, a regular file, at most :data:`MAX_FILE_BYTES`,
+    UTF-8 text without NUL bytes, a leading byte-order mark dropped, well-formed TOML); every
+    error is an :class:`InputError` naming the file (``kind`` names it in the messages)."""
+    return read_toml(path, kind)
 
 
 def load_problem(path: str | Path) -> Problem:

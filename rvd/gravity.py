@@ -27,13 +27,13 @@ from __future__ import annotations
 import importlib.resources
 import math
 import os
-import tomllib
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from rvd import frames
+from rvd.datafile import read_toml
 from rvd.errors import InputError
 from rvd.validation import vector
 
@@ -357,13 +357,7 @@ def px_lvlh(field: GravityField, r_eci, v_eci, greenwich_angle_rad: float = 0.0)
 
 
 def _read_toml_coefficients(path: Path) -> dict:
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"gravity file {path}: malformed TOML: {exc}") from None
-    except OSError as exc:
-        raise InputError(f"gravity file {path}: cannot read it: {exc.strerror}") from None
+    data = read_toml(path, "gravity")
     allowed = {"name", "source", "gm_m3_s2", "radius_m", "normalization", "max_degree",
                "coefficients", "flattening", "tide_system"}
     unknown = sorted(set(data) - allowed)

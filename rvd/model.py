@@ -126,6 +126,31 @@ def _offsets(blocks: tuple[Block, ...]) -> dict[str, slice]:
     return out
 
 
+def block_slices(blocks: Iterable[Block]) -> dict[str, slice]:
+    """Block name -> its slice in the vector made of ``blocks`` (in order)."""
+    return _offsets(tuple(blocks))
+
+
+def pack_blocks(blocks: Iterable[Block], values: Mapping[str, object],
+                what: str = "vector") -> np.ndarray:
+    """The numeric vector made of ``blocks``, assembled by block name from ``values`` (block
+    name -> its ``size`` numbers, a matrix flattened column-major); every block must be given
+    and no other name, else :class:`InputError` naming ``what`` and the block."""
+    values = dict(values)
+    parts = []
+    for b in blocks:
+        if b.name not in values:
+            raise InputError(f"{what} block {b.name!r} not given")
+        arr = np.asarray(values.pop(b.name), float).reshape(-1, order="F")
+        if arr.size != b.size:
+            raise InputError(f"{what} block {b.name!r} has {b.size} components, got "
+                             f"{arr.size}")
+        parts.append(arr)
+    if values:
+        raise InputError(f"{what}: no block(s) {sorted(values)}")
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
 @dataclass(frozen=True)
 class ModelDescription:
     """One equation set as ``f(x, u, p) -> xdot`` with named blocks.
@@ -250,21 +275,8 @@ class ModelDescription:
     def pack(self, kind: str, values: Mapping[str, object]) -> np.ndarray:
         """The numeric vector ``kind`` (``"x"``, ``"u"``, ``"p"``) assembled by block name from
         ``values`` (block name -> its ``size`` numbers); every block of ``kind`` must be given
-        and no other name."""
-        blocks = self.blocks(kind)
-        values = dict(values)
-        parts = []
-        for b in blocks:
-            if b.name not in values:
-                raise InputError(f"model {self.name!r}: {kind} block {b.name!r} not given")
-            arr = np.asarray(values.pop(b.name), float).reshape(-1, order="F")
-            if arr.size != b.size:
-                raise InputError(f"model {self.name!r}: block {b.name!r} has {b.size} "
-                                 f"components, got {arr.size}")
-            parts.append(arr)
-        if values:
-            raise InputError(f"model {self.name!r}: no {kind} block(s) {sorted(values)}")
-        return np.concatenate(parts) if parts else np.zeros(0)
+        and no other name (:func:`pack_blocks`)."""
+        return pack_blocks(self.blocks(kind), values, f"model {self.name!r}: {kind}")
 
     def units_text(self, kind: str, rate: bool = False) -> str:
         """Units of vector ``kind`` in one line (:func:`units_text`), e.g. ``"m (0:3), m/s

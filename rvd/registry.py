@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import difflib
 import functools
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -185,6 +186,8 @@ def _model_builders() -> dict[str, Callable[[], ModelDescription]]:
                 lambda m, f: rm().reference_parameter_model(m, _field(f)), m, fname)
         out[f"inertial_{fname}_aug"] = functools.partial(
             lambda f: rm().inertial_point_model(_field(f)), fname)
+    for module in _extensions():
+        out.update(getattr(module, "registry_models", dict)())
     return out
 
 
@@ -282,7 +285,22 @@ def _entries() -> dict[str, _Entry]:
             add(key, functools.partial(_converter, fname, which, key),
                 f"{text}, LVLH of a geodesic target in {fname} (rvd.dynamics.relative_motion."
                 f"inertial_functions names it {stem})", f"{_HENDERSON} {src}")
+    for module in _extensions():
+        for name, build, description, source, model_name, units in module.registry_entries():
+            add(name, build, description, source, model_name, units)
     return {e.name: e for e in entries}
+
+
+#: Modules that register their own Functions and models: each has ``registry_entries()`` ->
+#: ``[(name, build, description, source, model name or None, {io name: unit})]`` and may have
+#: ``registry_models()`` -> ``{model name: builder}``. Imported when the registry is first
+#: asked for, never at import.
+EXTENSION_MODULES = ("rvd.dynamics.attitude", "rvd.dynamics.atmosphere", "rvd.dynamics.sixdof",
+                     "rvd.dynamics.docking")
+
+
+def _extensions():
+    return [importlib.import_module(name) for name in EXTENSION_MODULES]
 
 
 def _lvlh_rates() -> ca.Function:

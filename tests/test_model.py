@@ -273,5 +273,5 @@ def test_pack_checks_names_and_sizes():
         cw.pack("x", {"r_ct_lvlh": [1, 2, 3]})
     with pytest.raises(InputError, match="3 components, got 2"):
         cw.pack("x", {"r_ct_lvlh": [1, 2], "v_ct_lvlh": [4, 5, 6]})
-    with pytest.raises(InputError, match="no x block"):
+    with pytest.raises(InputError, match="x: no block"):
         cw.pack("x", {"r_ct_lvlh": [1, 2, 3], "v_ct_lvlh": [4, 5, 6], "n": 1})

@@ -37,6 +37,18 @@ def expected_names():
         for m in ("linear", "nonlinear"):
             names += [f"rvd_rel_{m}_{f}_{k}" for k in ("xdot", "aug_xdot", "tv_xdot")]
             names += [f"rvd_rel_{m}_{f}_aug_xdot_{s}_step" for s in ("rk4", "rkg")]
+    # attitude, atmosphere, two-vehicle 6-DOF and docking-port control parameters
+    names += ["rvd_euler_omegadot", "rvd_gravity_gradient_torque", "rvd_quat_qdot",
+              "rvd_rigid_body_xdot", "rvd_rigid_body_quat_norm_error",
+              "rvd_atmosphere_exponential_density"]
+    for f in ("point_mass", "j2"):
+        names += [f"rvd_sixdof_{f}_{k}" for k in ("xdot", "rkg_step", "quat1_norm_error",
+                                                 "quat2_norm_error")]
+    names += [f"rvd_docking_{k}" for k in (
+        "port_position", "port_velocity", "port_acceleration", "commanded_rate",
+        "translation_command", "desired_attitude", "attitude_control", "eigen_axis_angle",
+        "commanded_body_rate", "rate_command", "feedforward_body_rate",
+        "relative_angular_velocity")]
     return names
 
 

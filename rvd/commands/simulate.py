@@ -1,0 +1,54 @@
+"""``rvd simulate``: fly a closed-loop docking scenario (``models/scenarios/*.toml``) to contact.
+
+Exit 0 when the chaser docks inside the capture envelope; 3 when it misses (contact outside
+the envelope, or beyond the thruster authority) or times out: the JSON and the figure are
+still written then (they are the complete record of a run whose status says what happened),
+and the reason is printed on stderr even with ``--quiet``. Bad input (a scenario or vehicle
+file, an argument) is exit 2 with one line naming the key."""
+
+from __future__ import annotations
+
+import argparse
+
+from rvd.commands import command
+
+
+def _simulate_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", metavar="FILE.toml", help="docking scenario (see models/scenarios/)")
+    p.add_argument("--json", metavar="OUT",
+                   help="write the run as JSON (- : to stdout, the summary then on stderr)")
+    p.add_argument("--plot", metavar="OUT.png",
+                   help="write a figure of the run: .png, .pdf or .svg")
+    p.add_argument("--quiet", action="store_true", help="print nothing when it docks")
+
+
+@command("simulate", "Fly a closed-loop docking scenario (models/scenarios/*.toml) to contact; "
+         "exit 2 on bad input, 3 if it misses or times out.", _simulate_arguments)
+def run_simulate(args: argparse.Namespace) -> int:
+    import sys
+
+    from rvd import outputs
+    from rvd.docking import report
+    from rvd.docking.scenario import load_scenario
+    from rvd.docking.simulate import simulate
+    from rvd.errors import SolveError
+
+    out = outputs.OutputSet({"--json": args.json, "--plot": args.plot},
+                            inputs={"FILE.toml": args.file}, figures={"--plot"},
+                            stdout={"--json"})
+    with out:
+        scenario = load_scenario(args.file)
+        outputs.check_interrupt()
+        result = simulate(scenario)
+        outputs.check_interrupt()
+        if "--json" in out:
+            out.write_text("--json", report.json_text(result))
+        if "--plot" in out:
+            out.write("--plot", lambda tmp: report.plot(result, tmp, fmt=out.format("--plot")))
+        out.commit()
+    stream = sys.stderr if out.uses_stdout else sys.stdout
+    if not args.quiet or result.status != "docked":
+        print(outputs.printable(report.summary(result), newlines=True), file=stream)
+    if result.status != "docked":
+        raise SolveError(f"{result.status}: {result.reason}")
+    return 0
