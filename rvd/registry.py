@@ -27,8 +27,15 @@ Registered (``<field>`` = ``point_mass``, ``j2``, ``egm96`` (degree and order 12
 * ``rvd_cw_aug_xdot_<m>_step``, ``rvd_rel_<model>_<field>_aug_xdot_<m>_step``: one step
   ``(x0, u, p, h) -> xf`` of :func:`rvd.integrators.step_function`.
 
+* from the modules of :data:`EXTENSION_MODULES` (each lists its own): attitude
+  (``rvd_euler_omegadot``, ``rvd_gravity_gradient_torque``, ``rvd_quat_qdot``,
+  ``rvd_rigid_body_xdot``, ...), ``rvd_atmosphere_exponential_density``, the two-vehicle 6-DOF
+  (``rvd_sixdof_<f>_xdot``, ``rvd_sixdof_<f>_rkg_step``, ... for ``<f>`` = ``point_mass``,
+  ``j2``) and the docking-port control parameters (``rvd_docking_port_position``,
+  ``_port_velocity``, ``_port_acceleration``, ``_attitude_control``, ``_rate_command``, ...).
+
 Models: ``cw``, ``rel_<model>_<field>_aug``, ``rel_<model>_<field>_tv``,
-``inertial_<field>_aug``.
+``inertial_<field>_aug``, ``rigid_body``, ``sixdof_point_mass``, ``sixdof_j2``.
 
 Units come from :data:`UNITS`, keyed by input/output name. The placeholder names ``x``, ``u``,
 ``p``, ``xdot``, ``x0``, ``xf`` of the ``f(x, u, p)`` Functions and of their steps mean different

@@ -20,6 +20,10 @@ def _simulate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", metavar="OUT.png",
                    help="write a figure of the run: .png, .pdf or .svg")
     p.add_argument("--quiet", action="store_true", help="print nothing when it docks")
+    p.add_argument("--engine", choices=("auto", "c", "casadi"), default="auto",
+                   help="evaluate the closed loop as compiled C (c: cached after the first "
+                        "run), with CasADi's virtual machine (casadi), or C when a compiler "
+                        "works (auto, the default)")
 
 
 @command("simulate", "Fly a closed-loop docking scenario (models/scenarios/*.toml) to contact; "
@@ -39,7 +43,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     with out:
         scenario = load_scenario(args.file)
         outputs.check_interrupt()
-        result = simulate(scenario)
+        result = simulate(scenario, engine=args.engine)
         outputs.check_interrupt()
         if "--json" in out:
             out.write_text("--json", report.json_text(result))

@@ -216,23 +216,45 @@ def period_function(field, atmosphere_table, n_thrusters: int, n_gates: int,
     axial separation :math:`\\tilde\\rho_{1x}` after each of the ``n_sub`` steps, for contact
     detection).
     """
-    return _period(field, atmosphere_table, n_thrusters, n_gates, n_sub)[0]
+    return _functions(field, atmosphere_table, n_thrusters, n_gates, n_sub, "period")
 
 
 def period_trace_function(field, atmosphere_table, n_thrusters: int, n_gates: int,
                           n_sub: int) -> ca.Function:
     """``rvd_docking_period_trace``: the states after each step of one period (columns),
     for locating contact inside a period."""
-    return _period(field, atmosphere_table, n_thrusters, n_gates, n_sub)[1]
+    return _functions(field, atmosphere_table, n_thrusters, n_gates, n_sub, "trace")
 
 
-def probe_function(field, atmosphere_table, n_thrusters: int, n_gates: int) -> ca.Function:
+def probe_function(field, atmosphere_table, n_thrusters: int, n_gates: int,
+                   n_sub: int) -> ca.Function:
     """``rvd_docking_probe``: ``diag`` (:data:`DIAG_BLOCKS`, without firing) at a state."""
-    return _period(field, atmosphere_table, n_thrusters, n_gates, 1)[2]
+    return _functions(field, atmosphere_table, n_thrusters, n_gates, n_sub, "probe")
+
+
+@functools.lru_cache(maxsize=24)
+def _functions(field, atmosphere_table, n_thrusters, n_gates, n_sub, which):
+    """One of the three Functions of one symbolic graph, built when first asked for (the
+    trace and the probe are needed only at contact: their construction is skipped until
+    then)."""
+    inputs, outputs = _graph(field, atmosphere_table, n_thrusters, n_gates, n_sub)
+    names_in = ["x", "carry", "p", "p_loop"]
+    if which == "period":
+        # common-subexpression elimination: ~7 % fewer instructions in the one Function
+        # that is called thousands of times
+        return ca.Function("rvd_docking_period", inputs,
+                           [outputs[k] for k in ("xf", "carry_f", "diag", "axial_sub",
+                                                 "on_time")],
+                           names_in, ["xf", "carry_f", "diag", "axial_sub", "on_time"],
+                           {"cse": True})
+    if which == "trace":
+        return ca.Function("rvd_docking_period_trace", inputs, [outputs["x_sub"]], names_in,
+                           ["x_sub"])
+    return ca.Function("rvd_docking_probe", inputs, [outputs["diag"]], names_in, ["diag"])
 
 
 @functools.lru_cache(maxsize=8)
-def _period(field, atmosphere_table, n_thrusters, n_gates, n_sub):
+def _graph(field, atmosphere_table, n_thrusters, n_gates, n_sub):
     model = sixdof.sixdof_model(field, atmosphere_table)
     step = sixdof.sixdof_rkg_step_function(field, atmosphere_table)
     ref = reference_function(field)
@@ -320,16 +342,9 @@ def _period(field, atmosphere_table, n_thrusters, n_gates, n_sub):
         axial_sub.append(_axial(model, xk, m))
     diag = ca.vertcat(m.rho, m.rhodot, m.theta, m.w_rel, m.r_port_tport, m.v_port_tport, dv,
                       saturation, force_cmd, torque_cmd)
-    names_in = ["x", "carry", "p", "p_loop"]
-    opts = {"cse": True}
-    period_f = ca.Function("rvd_docking_period", [x, carry, p, p_loop],
-                           [xk, carry_f, diag, ca.vertcat(*axial_sub), on_time],
-                           names_in, ["xf", "carry_f", "diag", "axial_sub", "on_time"], opts)
-    trace_f = ca.Function("rvd_docking_period_trace", [x, carry, p, p_loop],
-                          [ca.horzcat(*xs)], names_in, ["x_sub"], opts)
-    probe_f = ca.Function("rvd_docking_probe", [x, carry, p, p_loop], [diag], names_in,
-                          ["diag"], opts)
-    return period_f, trace_f, probe_f
+    return [x, carry, p, p_loop], {"xf": xk, "carry_f": carry_f, "diag": diag,
+                                   "axial_sub": ca.vertcat(*axial_sub), "on_time": on_time,
+                                   "x_sub": ca.horzcat(*xs)}
 
 
 def _axial(model, x, m: Measurement):

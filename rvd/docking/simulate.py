@@ -30,7 +30,7 @@ from rvd.docking import guidance
 from rvd.docking.guidance import C_PORT_FROM_MATED, DIAG_SLICES
 from rvd.docking.vehicles import allocation_table
 from rvd.dynamics import atmosphere, sixdof
-from rvd.errors import SolveError
+from rvd.errors import InputError, SolveError
 from rvd.gravity import load_field
 from rvd.orbit import state_from_elements
 
@@ -98,6 +98,7 @@ class SimulationResult:
                 "contact": "chaser port axes (Henderson's position control vector (5.13))",
             },
             "wall_time_s": self.wall_time_s,
+            **self.extras,
         }
 
 
@@ -287,8 +288,32 @@ def _judge(cond: dict, capture) -> list[str]:
     return broken
 
 
-def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS) -> SimulationResult:
-    """Fly ``scenario`` to contact, loss of authority or its time limit."""
+#: how the control-period Function is evaluated
+ENGINES = ("auto", "c", "casadi")
+
+
+def period_engine(period_f, engine: str = "auto"):
+    """``(function, name)``: the period Function as compiled C (:func:`rvd.codegen.build.
+    compiled`, cached on disk; the same numbers, ~4x faster) for ``"c"``, or as it is
+    (CasADi's virtual machine) for ``"casadi"``; ``"auto"`` takes C when a compiler works."""
+    from rvd.codegen.build import compiled, last_failure
+
+    if engine not in ENGINES:
+        raise InputError(f"engine must be one of {list(ENGINES)}, got {engine!r}")
+    if engine == "casadi":
+        return period_f, "casadi"
+    fast = compiled(period_f)
+    if fast is not None:
+        return fast, "c"
+    if engine == "c":
+        raise InputError(f"--engine c: {last_failure()}")
+    return period_f, "casadi"
+
+
+def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS,
+             engine: str = "auto") -> SimulationResult:
+    """Fly ``scenario`` to contact, loss of authority or its time limit; ``engine``: see
+    :func:`period_engine`."""
     import time
 
     start = time.perf_counter()
@@ -302,7 +327,8 @@ def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS) -> SimulationResul
     x0 = initial_state(scenario, field, model)
     p = model_parameters(scenario, model)
     p_loop = loop_parameters(scenario, x0, model)
-    period_f = guidance.period_function(field, table, K, G, n_sub)
+    period_f, engine_used = period_engine(guidance.period_function(field, table, K, G, n_sub),
+                                          engine)
     chunk_f = period_f.mapaccum("rvd_docking_chunk", chunk_periods, 2)
     dt = 1.0 / g.control_rate_hz
     h = dt / n_sub
@@ -398,6 +424,7 @@ def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS) -> SimulationResul
                           / scenario.chaser.vehicle.mass_kg),
         saturation=np.hstack(diags)[DIAG_SLICES["saturation"]][0],
         wall_time_s=time.perf_counter() - start,
+        extras={"engine": engine_used},
     )
 
 
@@ -406,7 +433,7 @@ def _locate_contact(field, table, K, G, n_sub, x_start, carry, p, p_loop, j, t_i
     step ``j`` of the period that starts at ``x_start`` (time ``t_i``)."""
     trace = np.asarray(guidance.period_trace_function(field, table, K, G, n_sub)(
         x_start, carry, p, p_loop))
-    probe = guidance.probe_function(field, table, K, G)
+    probe = guidance.probe_function(field, table, K, G, n_sub)
     x_a = x_start if j == 0 else trace[:, j - 1]
     x_b = trace[:, j]
     d_a = np.asarray(probe(x_a, carry, p, p_loop)).reshape(-1)
