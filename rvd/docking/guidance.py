@@ -281,9 +281,13 @@ def _graph(field, atmosphere_table, n_thrusters, n_gates, n_sub):
     axial = rho[0]
     lateral = rho[1:3]
     lateral_norm = ca.sqrt(ca.sumsqr(lateral) + 1e-30)
+    # The gates are looked up a braking distance ahead (three velocity time constants at the
+    # present closing speed), so that the chaser is down to a gate's speed when it reaches
+    # the gate's range rather than starting to brake there.
+    look_ahead = axial - 3 * lp["velocity_time_constant"] * ca.fmax(-rhodot[0], 0)
     cap = lp["gate_speed"][0]
     for g in range(n_gates):  # descending ranges: the innermost gate that holds the range
-        cap = ca.if_else(axial <= lp["gate_range"][g], lp["gate_speed"][g], cap)
+        cap = ca.if_else(look_ahead <= lp["gate_range"][g], lp["gate_speed"][g], cap)
     closing = ca.fmin(ca.fmax(k * axial, lp["contact_speed"]), cap)
     inside = lateral_norm <= lp["corridor_tan"] * ca.fmax(axial, 0) + lp["corridor_margin"]
     rhodot_cmd_axial = ca.if_else(inside, -closing, 0)

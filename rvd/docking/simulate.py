@@ -57,8 +57,8 @@ class SimulationResult:
     port_velocity_m_s: np.ndarray  # (N, 3) its rate in that frame
     attitude_error_deg: np.ndarray  # (N,)
     relative_rate_deg_s: np.ndarray  # (N,)
-    closing_speed_m_s: np.ndarray  # (N,) -d(axial separation)/dt
-    lateral_offset_m: np.ndarray  # (N,)
+    closing_speed_m_s: np.ndarray  # (N,) -d(axial separation)/dt, chaser port axes (5.19)
+    lateral_offset_m: np.ndarray  # (N,) across the chaser port axis (5.13)
     on_time_s: np.ndarray  # (N_periods, K) each thruster's on-time per period
     period_t_s: np.ndarray  # (N_periods,) period start times
     delta_v_m_s: float
