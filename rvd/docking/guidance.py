@@ -70,6 +70,8 @@ DIAG_BLOCKS = (
     vector_block("v_port_tport", "m/s", 1.0, "its rate in the target port frame"),
     Block("delta_v", 1, "m/s", 1.0, "propellant delta-v of this period: sum of impulses / mass"),
     Block("saturation", 1, "1", 1.0, "largest thruster duty asked for (> 1: saturated)"),
+    Block("follow_saturation", 1, "1", 1.0,
+          "largest duty the feed-forward alone needs (following the target port)"),
     vector_block("force_cmd_body1", "N", 1.0, "commanded force, body 1"),
     vector_block("torque_cmd_body1", "N m", 1.0, "commanded torque, body 1"),
 )
@@ -156,9 +158,12 @@ class Measurement:
         # The rate that holds the present misalignment: vehicle 2's rate in body-1 axes,
         # a1^T a2 omega_2 (the steady-state part of the corrected (6.13) at alignment; away
         # from alignment the skew part of (6.13) does not hold C_N, see
-        # rvd.dynamics.docking.rate_command_matrix), and its rate along the free motion.
+        # rvd.dynamics.docking.rate_command_matrix).
         self.w_ff = self.a1.T @ self.a2 @ self.w2
-        self.w_ff_dot = ca.jtimes(self.w_ff, x, xdot)
+        # Its rate when the chaser turns with it (omega_1 = w_ff): a1^T a2 omegadot_2 (the
+        # term -omega_1 x w_ff of the full derivative vanishes then; while the chaser is not
+        # yet turning with the target, that difference is the feedback's to remove).
+        self.w_ff_dot = self.a1.T @ self.a2 @ self.wdot2
         # Translation is controlled on the port motion the chaser would have if it turned
         # with the target (omega_1 -> w_ff in (5.19) and (5.22)): the port's swing while the
         # attitude loop removes an error is then not fought by the thrusters (it shows as a
@@ -315,11 +320,15 @@ def _graph(field, atmosphere_table, n_thrusters, n_gates, n_sub):
     K = n_thrusters
     B = ca.reshape(lp["thrust_matrix"], 6, K)
     T = ca.reshape(lp["allocation"], K, 12)
-    wrench = ca.vertcat(force_cmd, torque_cmd)
-    duty = ca.DM.zeros(K)
-    for j in range(6):
-        duty = duty + ca.fmax(wrench[j], 0) * T[:, 2 * j] + ca.fmax(-wrench[j], 0) * T[:, 2 * j + 1]
+    duty = _duty(T, ca.vertcat(force_cmd, torque_cmd))
     saturation = ca.mmax(duty)
+    # What it takes just to follow the target port (the feed-forward alone: the port's natural
+    # relative acceleration and the target's rate history, no error to remove). Above full
+    # thrust for long, the chaser cannot follow: a loss of authority, unlike a transient
+    # saturation while an initial error is removed.
+    follow = ca.vertcat(mass1 * m.c1 @ m.rhoddot_free,
+                        inertia1 @ m.w_ff_dot + ca.cross(m.w_ff, inertia1 @ m.w_ff))
+    follow_saturation = ca.mmax(_duty(T, follow))
     duty = duty / ca.fmax(saturation, 1)
     period = lp["period"]
     # Minimum impulse bit: an impulse below it is not fired but carried to the next period
@@ -345,10 +354,20 @@ def _graph(field, atmosphere_table, n_thrusters, n_gates, n_sub):
         xs.append(xk)
         axial_sub.append(_axial(model, xk, m))
     diag = ca.vertcat(m.rho, m.rhodot, m.theta, m.w_rel, m.r_port_tport, m.v_port_tport, dv,
-                      saturation, force_cmd, torque_cmd)
+                      saturation, follow_saturation, force_cmd, torque_cmd)
     return [x, carry, p, p_loop], {"xf": xk, "carry_f": carry_f, "diag": diag,
                                    "axial_sub": ca.vertcat(*axial_sub), "on_time": on_time,
                                    "x_sub": ca.horzcat(*xs)}
+
+
+def _duty(allocation, wrench):
+    """Thruster duties (fraction of full thrust) of a wrench: the exact piecewise-linear
+    allocation of :func:`rvd.docking.vehicles.allocation_table`, columns (+e_j, -e_j)."""
+    duty = ca.DM.zeros(allocation.shape[0])
+    for j in range(6):
+        duty = (duty + ca.fmax(wrench[j], 0) * allocation[:, 2 * j]
+                + ca.fmax(-wrench[j], 0) * allocation[:, 2 * j + 1])
+    return duty
 
 
 def _axial(model, x, m: Measurement):

@@ -36,7 +36,8 @@ from rvd.orbit import state_from_elements
 
 #: control periods per mapaccum call (5 s at 10 Hz: an interrupt is seen within ~0.1 s)
 CHUNK_PERIODS = 50
-#: continuous saturation longer than this is a loss of authority
+#: following the target port (the feed-forward alone) above full thrust for longer than this
+#: is a loss of authority
 SATURATION_ABORT_S = 30.0
 #: the chaser is "drifting away" beyond this many times its initial range (plus 10 m)
 DRIFT_FACTOR = 3.0
@@ -352,7 +353,7 @@ def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS,
         for i in range(n):
             t_i = (done + i) * dt
             d = D[:, i]
-            sat = float(_diag(d, "saturation")[0])
+            sat = float(_diag(d, "follow_saturation")[0])
             if sat > 1.0:
                 saturated_since = t_i if saturated_since is None else saturated_since
                 if t_i - saturated_since >= SATURATION_ABORT_S:
@@ -382,7 +383,9 @@ def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS,
                                                           t_i, h)
             else:
                 status = "missed"
-                reason = _abort_reason(stop[0], scenario, D[:, i], t_i, range0)
+                flown = np.hstack([*diags])[DIAG_SLICES["saturation"]][0]
+                reason = _abort_reason(stop[0], scenario, D[:, i], t_i, range0,
+                                       float(np.mean(flown > 1.0)))
             break
         x, carry = X[:, n - 1], C[:, n - 1]
         done += n
@@ -444,17 +447,19 @@ def _locate_contact(field, table, K, G, n_sub, x_start, carry, p, p_loop, j, t_i
     return t_i + (j + s) * h, d_a + s * (d_b - d_a)
 
 
-def _abort_reason(kind, scenario, d, t, range0) -> str:
+def _abort_reason(kind, scenario, d, t, range0, saturated_fraction: float) -> str:
     veh = scenario.chaser.vehicle
     acc, alpha = authority(veh)
     if kind == "drift":
-        return (f"the chaser drifted away: range {np.linalg.norm(_diag(d, 'rho_port1')):.1f} m "
+        text = (f"the chaser drifted away: range {np.linalg.norm(_diag(d, 'rho_port1')):.1f} m "
                 f"at t = {t:.1f} s, more than {DRIFT_FACTOR:g} x the initial {range0:.1f} m")
-    force = np.linalg.norm(_diag(d, "force_cmd_body1"))
-    torque = np.linalg.norm(_diag(d, "torque_cmd_body1"))
+        if saturated_fraction > 0.5:
+            text += (f" (the thrusters were saturated {100 * saturated_fraction:.0f} % of the "
+                     "time: beyond the thruster authority)")
+        return text
     return (f"beyond the thruster authority: from t = {t - SATURATION_ABORT_S:.1f} s to "
-            f"{t:.1f} s the guidance asked more than full thrust (duty "
-            f"{float(_diag(d, 'saturation')[0]):.2f} of the busiest thruster; force "
-            f"{force:.1f} N = {force / veh.mass_kg:.4f} m/s^2, torque {torque:.1f} N m) to "
-            f"follow the target port; the layout gives at least {acc:.4f} m/s^2 along every "
-            f"axis and {math.degrees(alpha):.3f} deg/s^2 about every axis")
+            f"{t:.1f} s following the target port alone needed more than full thrust (duty "
+            f"{float(_diag(d, 'follow_saturation')[0]):.2f} of the busiest thruster with the "
+            f"per-axis allocation, before any error is removed); the layout gives at least "
+            f"{acc:.4f} m/s^2 along every axis and {math.degrees(alpha):.3f} deg/s^2 about "
+            "every axis")
