@@ -23,6 +23,7 @@ import functools
 import math
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
 from rvd import frames, outputs
@@ -254,6 +255,11 @@ def _field(name: str):
     return load_field(name)
 
 
+@functools.cache
+def _model(field_name: str):
+    return sixdof.sixdof_model(_field(field_name), atmosphere.default_table())
+
+
 def _diag(D, name):
     return D[DIAG_SLICES[name]]
 
@@ -320,7 +326,7 @@ def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS,
     start = time.perf_counter()
     field = _field(scenario.orbit.gravity)
     table = atmosphere.default_table()
-    model = sixdof.sixdof_model(field, table)
+    model = _model(scenario.orbit.gravity)
     g = scenario.guidance
     n_sub = _n_sub(g)
     K = len(scenario.chaser.vehicle.thrusters)
@@ -336,58 +342,66 @@ def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS,
     n_periods = int(math.ceil(scenario.time_limit_s / dt - 1e-9))
     range0 = float(np.linalg.norm(scenario.chaser.port_position_m))
 
+    # the chunk's constant inputs converted and repeated once (numpy -> DM costs ~40 us a call)
+    p_rep = ca.repmat(ca.DM(p), 1, chunk_periods)
+    p_loop_rep = ca.repmat(ca.DM(p_loop), 1, chunk_periods)
+    sl_follow = DIAG_SLICES["follow_saturation"].start
+    sl_rho = DIAG_SLICES["rho_port1"]
+    drift_range = DRIFT_FACTOR * range0 + 10.0
+    abort_periods = int(round(SATURATION_ABORT_S / dt))
+
     diags, on_times = [], []
-    x = x0
-    carry = np.zeros(K)
+    x = ca.DM(x0)
+    carry = ca.DM.zeros(K)
     done = 0
     status, reason, contact_diag, contact_t = "timeout", "", None, None
-    saturated_since = None
+    saturated_run = 0  # periods on end in which following the port needs > full thrust
     while done < n_periods:
         outputs.check_interrupt()
-        X, C, D, A, O = (np.asarray(v) for v in chunk_f(x, carry, p, p_loop))
+        X_dm, C_dm, D, A, O = chunk_f(x, carry, p_rep, p_loop_rep)
+        D, A, O = np.asarray(D), np.asarray(A), np.asarray(O)
         n = min(chunk_periods, n_periods - done)
-        if not np.all(np.isfinite(X[:, :n])):
+        if not np.all(np.isfinite(D[:, :n])):
             raise SolveError(f"the simulation diverged (non-finite state) near t = "
                              f"{(done + n) * dt:.1f} s")
+        # the first period of the chunk where a stop condition holds (vectorized)
+        saturated = D[sl_follow, :n] > 1.0
+        runs = np.empty(n, dtype=int)
+        count = saturated_run
+        for i in range(n):  # a running count: cheap, and only where saturated
+            count = count + 1 if saturated[i] else 0
+            runs[i] = count
+        events = {
+            "authority": np.flatnonzero(runs > abort_periods),
+            "drift": np.flatnonzero(np.linalg.norm(D[sl_rho, :n], axis=0) > drift_range),
+            "contact": np.flatnonzero(np.any(A[:, :n] <= 0.0, axis=0)),
+        }
+        first = {kind: int(idx[0]) for kind, idx in events.items() if idx.size}
         stop = None
-        for i in range(n):
-            t_i = (done + i) * dt
-            d = D[:, i]
-            sat = float(_diag(d, "follow_saturation")[0])
-            if sat > 1.0:
-                saturated_since = t_i if saturated_since is None else saturated_since
-                if t_i - saturated_since >= SATURATION_ABORT_S:
-                    stop = ("authority", i)
-                    break
-            else:
-                saturated_since = None
-            rng = float(np.linalg.norm(_diag(d, "rho_port1")))
-            if rng > DRIFT_FACTOR * range0 + 10.0:
-                stop = ("drift", i)
-                break
-            crossing = np.flatnonzero(A[:, i] <= 0.0)
-            if crossing.size:
-                stop = ("contact", i, int(crossing[0]))
-                break
+        if first:
+            kind = min(first, key=lambda k: (first[k], k != "contact"))
+            stop = (kind, first[kind])
+        saturated_run = int(runs[n - 1]) if n else saturated_run
         keep = n if stop is None else stop[1] + 1
         diags.append(D[:, :keep])
         on_times.append(O[:, :keep])
         if stop is not None:
             i = stop[1]
-            x_start = x if i == 0 else X[:, i - 1]
-            carry_start = carry if i == 0 else C[:, i - 1]
+            X, C = np.asarray(X_dm), np.asarray(C_dm)
+            x_start = np.asarray(x).reshape(-1) if i == 0 else X[:, i - 1]
+            carry_start = np.asarray(carry).reshape(-1) if i == 0 else C[:, i - 1]
             t_i = (done + i) * dt
             if stop[0] == "contact":
+                j = int(np.flatnonzero(A[:, i] <= 0.0)[0])
                 contact_t, contact_diag = _locate_contact(field, table, K, G, n_sub, x_start,
-                                                          carry_start, p, p_loop, stop[2],
-                                                          t_i, h)
+                                                          carry_start, p, p_loop, j, t_i, h)
             else:
                 status = "missed"
-                flown = np.hstack([*diags])[DIAG_SLICES["saturation"]][0]
+                flown = np.hstack(diags)[DIAG_SLICES["saturation"]][0]
                 reason = _abort_reason(stop[0], scenario, D[:, i], t_i, range0,
                                        float(np.mean(flown > 1.0)))
             break
-        x, carry = X[:, n - 1], C[:, n - 1]
+        x, carry = X_dm[:, n - 1], C_dm[:, n - 1]
         done += n
 
     D = np.hstack(diags)

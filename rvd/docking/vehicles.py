@@ -70,6 +70,7 @@ scaling it back is the caller's decision.
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import re
 from dataclasses import dataclass
@@ -469,8 +470,24 @@ def _min_propellant(B: np.ndarray, thrust: np.ndarray, wrench: np.ndarray) -> np
 
 
 def _axis_solutions(vehicle: Vehicle) -> list[np.ndarray | None]:
-    B, thrust = vehicle.thrust_matrix, vehicle.max_thrust_n
-    return [_min_propellant(B, thrust, _unit_wrench(j)) for j in range(12)]
+    B = np.ascontiguousarray(vehicle.thrust_matrix, dtype=float)
+    thrust = np.ascontiguousarray(vehicle.max_thrust_n, dtype=float)
+    return list(_axis_solutions_of(B.tobytes(), thrust.tobytes(), B.shape[1]))
+
+
+@functools.lru_cache(maxsize=32)
+def _axis_solutions_of(B_bytes: bytes, thrust_bytes: bytes, k: int):
+    """The 12 LPs of a layout, once per layout (loading checks it, the simulation uses it)."""
+    B = np.frombuffer(B_bytes).reshape(6, k)
+    thrust = np.frombuffer(thrust_bytes)
+    out = []
+    for j in range(12):
+        t = _min_propellant(B, thrust, _unit_wrench(j))
+        if t is not None:
+            t = np.array(t)
+            t.flags.writeable = False
+        out.append(t)
+    return tuple(out)
 
 
 def _refuse_missing(vehicle: Vehicle, solutions) -> None:
