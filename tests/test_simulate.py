@@ -616,6 +616,7 @@ def test_a_short_time_limit_times_out(tmp_dir):
     assert "time limit" in result.reason
     assert all(v is None for v in result.contact.values())
     dt = 1.0 / scenario.guidance.control_rate_hz
-    assert 20.0 - dt - 1e-9 <= result.t_s[-1] < 20.0  # the record holds the period starts
+    assert result.t_s[-1] == pytest.approx(20.0, abs=1e-9)  # the record ends at the limit
+    assert 20.0 - dt - 1e-9 <= result.t_s[-2] < 20.0  # the last period start before it
     # 20 s at <= 0.1 m/s cannot cover the 30 m: still far from the port
     assert result.port_position_m[-1][0] > 30.0 - 0.1 * 20.0

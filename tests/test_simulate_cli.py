@@ -187,7 +187,19 @@ def test_a_short_time_limit_exits_3_with_status_timeout(tmp_path, capsys):
     check_pinned_json(data, path)
     assert data["status"] == "timeout"
     assert all(v is None for v in data["contact"].values())
-    assert 19.0 <= data["t_s"][-1] < 20.0  # the period starts inside the limit
+    assert data["t_s"][-1] == pytest.approx(20.0, abs=1e-9)  # the record ends at the limit
+    assert all(b > a for a, b in zip(data["t_s"], data["t_s"][1:], strict=False))
+
+
+def test_a_run_beyond_the_size_limits_is_refused_unless_forced(tmp_path, capsys):
+    # 1e5 s at 10 Hz control and 50 Hz integration: 1e6 periods, 5e6 steps (limits 2e5, 2e6)
+    path = edited(LVLH, tmp_path / "long.toml", ("time_limit_s = 1500.0",
+                                                 "time_limit_s = 100000.0"))
+    out_json = tmp_path / "long.json"
+    code, out, err = run(["simulate", path, "--json", out_json], capsys)
+    assert code == 2 and not out and not out_json.exists()
+    line = one_line(err)
+    assert "time_limit_s" in line and "--force" in line
 
 
 # --------------------------------------------------------------------------------------------

@@ -20,6 +20,8 @@ def _simulate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", metavar="OUT.png",
                    help="write a figure of the run: .png, .pdf or .svg")
     p.add_argument("--quiet", action="store_true", help="print nothing when it docks")
+    p.add_argument("--force", action="store_true",
+                   help="fly a run beyond the size limits (rvd.docking.simulate.check_size)")
     p.add_argument("--engine", choices=("auto", "c", "casadi"), default="auto",
                    help="evaluate the closed loop as compiled C (c: cached after the first "
                         "run), with CasADi's virtual machine (casadi), or C when a compiler "
@@ -37,13 +39,17 @@ def run_simulate(args: argparse.Namespace) -> int:
     from rvd.docking.simulate import simulate
     from rvd.errors import SolveError
 
-    out = outputs.OutputSet({"--json": args.json, "--plot": args.plot},
-                            inputs={"FILE.toml": args.file}, figures={"--plot"},
-                            stdout={"--json"})
+    # the scenario first (it is quick): the vehicle files it names are inputs an output must
+    # not replace, as much as the scenario itself
+    scenario = load_scenario(args.file)
+    inputs = {"FILE.toml": args.file,
+              "the chaser's vehicle file": scenario.chaser.vehicle.source,
+              "the target's vehicle file": scenario.target.vehicle.source}
+    out = outputs.OutputSet({"--json": args.json, "--plot": args.plot}, inputs=inputs,
+                            figures={"--plot"}, stdout={"--json"})
     with out:
-        scenario = load_scenario(args.file)
         outputs.check_interrupt()
-        result = simulate(scenario, engine=args.engine)
+        result = simulate(scenario, engine=args.engine, force=args.force)
         outputs.check_interrupt()
         if "--json" in out:
             out.write_text("--json", report.json_text(result))

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 
-from rvd.approach.report import _jsonable
+from rvd.approach.report import _jsonable, figure_text, quiet_matplotlib
 from rvd.outputs import printable
 
 
@@ -44,7 +44,13 @@ def summary(result) -> str:
 
 def plot(result, path, fmt: str | None = None) -> None:
     """Four panels: port-to-port range and lateral offset; closing, lateral and relative
-    rates; attitude error angle; thruster firings (on-time per control period)."""
+    rates; attitude error angle; thruster firings (on-time per control period). User text
+    (names) is made safe for matplotlib (no mathtext, no missing glyphs, no warnings)."""
+    with quiet_matplotlib():
+        _plot(result, path, fmt)
+
+
+def _plot(result, path, fmt):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -56,7 +62,7 @@ def plot(result, path, fmt: str | None = None) -> None:
     ax.plot(t, result.port_position_m[:, 0], label="axial (target port x)")
     ax.plot(t, result.lateral_offset_m, label="lateral offset")
     ax.set_ylabel("m")
-    ax.set_title(printable(f"{result.scenario.name}: {result.status}")[:80])
+    ax.set_title(figure_text(f"{result.scenario.name}: {result.status}", 80))
     ax.legend(loc="upper right")
     ax.grid(True, alpha=0.3)
     ax = axes[1]
@@ -82,7 +88,7 @@ def plot(result, path, fmt: str | None = None) -> None:
         ax.broken_barh(list(zip(starts, on[firing, k], strict=True)), (k - 0.4, 0.8),
                        color="C3")
     ax.set_yticks(range(len(names)))
-    ax.set_yticklabels(names, fontsize=6)
+    ax.set_yticklabels([figure_text(n, 24) for n in names], fontsize=6)
     ax.set_ylabel(f"firings ({period:g} s periods)")
     ax.set_xlabel("t [s]")
     if result.contact.get("time_s") is not None:

@@ -74,6 +74,7 @@ from rvd.docking.vehicles import (
     _Reader,
     check_controllability,
     load_vehicle,
+    norm3,
 )
 from rvd.errors import InputError
 from rvd.frames import dcm_from_euler321
@@ -364,8 +365,8 @@ def _euler_deg(t: _Reader, name: str) -> np.ndarray:
 
 def _rate_deg_s(t: _Reader, name: str, default) -> np.ndarray:
     rate = np.array(t.vector(name, default))
-    if np.linalg.norm(rate) > MAX_RATE_DEG_S:
-        raise InputError(f"{t.key(name)} = {rate.tolist()}: {np.linalg.norm(rate):.3g} deg/s is "
+    if norm3(rate) > MAX_RATE_DEG_S:
+        raise InputError(f"{t.key(name)} = {rate.tolist()}: {norm3(rate):.3g} deg/s is "
                          f"above {MAX_RATE_DEG_S:g} deg/s")
     return np.radians(rate)
 
@@ -396,7 +397,7 @@ def _read_target_spec(t: _Reader, folder: Path) -> TargetSpec:
             raise InputError(f"{t.key('hold_gain_1_s')} applies to attitude = 'lvlh' or "
                              "'inertial' (a rotating target is torque-free)")
         rate = _rate_deg_s(t, "rate_deg_s", ...)
-        if not np.linalg.norm(rate) > 0:
+        if not norm3(rate) > 0:
             raise InputError(f"{t.key('rate_deg_s')} must not be zero for attitude = 'rotating' "
                              "(use 'inertial' for a target at rest)")
         gain = 0.5
@@ -420,7 +421,7 @@ def _read_chaser_spec(t: _Reader, folder: Path) -> ChaserSpec:
     except InputError as exc:
         raise InputError(f"{t.key('vehicle')}: {exc}") from None
     position = np.array(t.vector("port_position_m"))
-    distance = float(np.linalg.norm(position))
+    distance = float(norm3(position))
     if distance > MAX_PORT_DISTANCE_M:
         raise InputError(f"{t.key('port_position_m')} = {position.tolist()} is {distance:.4g} m "
                          f"from the target port (above {MAX_PORT_DISTANCE_M:g} m: not docking)")
@@ -428,9 +429,9 @@ def _read_chaser_spec(t: _Reader, folder: Path) -> ChaserSpec:
         raise InputError(f"{t.key('port_position_m')}[0] = {position[0]:g} m: the chaser port "
                          "must start in front of the target port (x > 0, along its outward axis)")
     velocity = np.array(t.vector("port_velocity_m_s", [0.0, 0.0, 0.0]))
-    if np.linalg.norm(velocity) > MAX_RELATIVE_SPEED_M_S:
+    if norm3(velocity) > MAX_RELATIVE_SPEED_M_S:
         raise InputError(f"{t.key('port_velocity_m_s')} = {velocity.tolist()}: "
-                         f"{np.linalg.norm(velocity):.3g} m/s is above "
+                         f"{norm3(velocity):.3g} m/s is above "
                          f"{MAX_RELATIVE_SPEED_M_S:g} m/s")
     attitude = _euler_deg(t, "attitude_error_deg")
     rate = _rate_deg_s(t, "rate_error_deg_s", [0.0, 0.0, 0.0])

@@ -42,6 +42,13 @@ CHUNK_PERIODS = 50
 SATURATION_ABORT_S = 30.0
 #: the chaser is "drifting away" beyond this many times its initial range (plus 10 m)
 DRIFT_FACTOR = 3.0
+#: crossing the target port's plane farther than this from its axis (or 10 lateral capture
+#: limits, if larger) is no contact but a miss [m]
+OFF_AXIS_M = 1.0
+#: size limits of one run (``force=True`` lifts them): control periods, integration steps.
+#: A period's record is ~60 numbers: 200 000 periods are ~100 MB and ~5 s of C
+MAX_PERIODS = 200_000
+MAX_STEPS = 2_000_000
 
 __all__ = ["SimulationResult", "initial_state", "simulate"]
 
@@ -317,10 +324,27 @@ def period_engine(period_f, engine: str = "auto"):
     return period_f, "casadi"
 
 
-def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS,
-             engine: str = "auto") -> SimulationResult:
+def check_size(scenario) -> None:
+    """Refuse (:class:`InputError`) a run beyond :data:`MAX_PERIODS` control periods or
+    :data:`MAX_STEPS` integration steps, naming the keys that set them."""
+    g = scenario.guidance
+    periods = math.ceil(scenario.time_limit_s * g.control_rate_hz - 1e-9)
+    steps = periods * _n_sub(g)
+    if periods > MAX_PERIODS or steps > MAX_STEPS:
+        raise InputError(
+            f"time_limit_s = {scenario.time_limit_s:g} s at guidance.control_rate_hz = "
+            f"{g.control_rate_hz:g} and integration_rate_hz = {g.integration_rate_hz:g} is "
+            f"{periods} control periods and {steps} integration steps, beyond the limits of "
+            f"{MAX_PERIODS} and {MAX_STEPS} (memory and run time); shorten the run, lower the "
+            "rates, or pass --force")
+
+
+def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS, engine: str = "auto",
+             force: bool = False) -> SimulationResult:
     """Fly ``scenario`` to contact, loss of authority or its time limit; ``engine``: see
-    :func:`period_engine`."""
+    :func:`period_engine`; ``force`` lifts the size limits of :func:`check_size`."""
+    if not force:
+        check_size(scenario)
     import time
 
     start = time.perf_counter()
@@ -408,22 +432,37 @@ def simulate(scenario, *, chunk_periods: int = CHUNK_PERIODS,
     O = np.hstack(on_times).T
     period_t = np.arange(D.shape[1]) * dt
     t = period_t
+    no_contact = {"time_s": None, "closing_speed_m_s": None, "lateral_offset_m": None,
+                  "lateral_speed_m_s": None, "angular_misalignment_deg": None,
+                  "relative_rate_deg_s": None}
     if contact_diag is not None:
         D = np.hstack([D, contact_diag[:, None]])
         t = np.append(period_t, contact_t)
         cond = _conditions(contact_diag)
-        broken = _judge(cond, scenario.capture)
-        status = "missed" if broken else "docked"
-        reason = ("contact outside the capture envelope: " + "; ".join(broken) if broken
-                  else "contact inside the capture envelope")
-        contact = {"time_s": float(contact_t), **cond}
+        off_axis = max(OFF_AXIS_M, 10 * scenario.capture.max_lateral_offset_m)
+        if cond["lateral_offset_m"] > off_axis:
+            # the port plane was crossed far from the port: that is no contact at all
+            status = "missed"
+            reason = (f"the chaser port passed the target port's plane "
+                      f"{cond['lateral_offset_m']:.3g} m off its axis at t = {contact_t:.1f} s "
+                      f"(no contact: more than {off_axis:g} m)")
+            contact = no_contact
+        else:
+            broken = _judge(cond, scenario.capture)
+            status = "missed" if broken else "docked"
+            reason = ("contact outside the capture envelope: " + "; ".join(broken) if broken
+                      else "contact inside the capture envelope")
+            contact = {"time_s": float(contact_t), **cond}
     else:
         if status == "timeout":
+            # the record ends with the state at the time limit itself
+            probe = guidance.probe_function(field, table, K, G, n_sub)
+            d_end = np.asarray(probe(x, carry, p, p_loop)).reshape(-1)
+            D = np.hstack([D, d_end[:, None]])
+            t = np.append(period_t, n_periods * dt)
             reason = (f"no contact within the time limit of {scenario.time_limit_s:g} s "
-                      f"(range {np.linalg.norm(_diag(D[:, -1], 'rho_port1')):.2f} m at the end)")
-        contact = {"time_s": None, "closing_speed_m_s": None, "lateral_offset_m": None,
-                   "lateral_speed_m_s": None, "angular_misalignment_deg": None,
-                   "relative_rate_deg_s": None}
+                      f"(range {np.linalg.norm(_diag(d_end, 'rho_port1')):.2f} m at the end)")
+        contact = no_contact
     rho = D[DIAG_SLICES["rho_port1"]]
     rhodot = D[DIAG_SLICES["rhodot_port1"]]
     return SimulationResult(

@@ -94,6 +94,9 @@ MAX_MASS_KG = 1.0e6
 MAX_POSITION_M = 500.0
 #: The largest thrust of one reaction-control thruster [N] (above: a main engine, not RCS).
 MAX_THRUST_N = 1.0e5
+#: the weakest thruster [N] (1 mN: micro-propulsion; below it the allocation LP's absolute
+#: tolerances are of the order of the thrust itself)
+MIN_THRUST_N = 1.0e-3
 #: The longest minimum on-time implied by a minimum impulse bit [s] (MIB <= this x thrust).
 MAX_MIB_ON_TIME_S = 10.0
 #: The largest ballistic coefficient m / (C_D S) [kg/m^2] (a dense sphere is ~1e3..1e4).
@@ -248,8 +251,8 @@ class _Reader(_Table):
 
     def position(self, name: str) -> np.ndarray:
         v = np.array(self.vector(name))
-        if np.linalg.norm(v) > MAX_POSITION_M:
-            raise InputError(f"{self.key(name)} = {v.tolist()} is {np.linalg.norm(v):.1f} m "
+        if norm3(v) > MAX_POSITION_M:
+            raise InputError(f"{self.key(name)} = {v.tolist()} is {norm3(v):.1f} m "
                              f"from the structural origin (above {MAX_POSITION_M:g} m)")
         return v
 
@@ -294,9 +297,15 @@ def _read_inertia(t: _Reader) -> np.ndarray:
     return inertia
 
 
+def norm3(v) -> float:
+    """Euclidean length without overflow (``math.hypot``; numpy's norm of 1e300 entries is
+    inf, with a warning)."""
+    return math.hypot(*(float(c) for c in v))
+
+
 def _quaternion_dcm(t: _Reader, name: str) -> np.ndarray:
     q = np.array(t.vector(name, length=4))
-    norm = float(np.linalg.norm(q))
+    norm = math.hypot(*q)
     if abs(norm - 1.0) > QUATERNION_TOLERANCE:
         raise InputError(f"{t.key(name)} = {q.tolist()} is not normalized (norm = {norm:.12g}; "
                          "a unit Hamilton quaternion [w, x, y, z] is expected)")
@@ -349,11 +358,14 @@ def parse_vehicle(data: dict, source: str = "<string>") -> Vehicle:
         th_name = th.text("name")
         position = th.position("position_m") - cm
         direction = np.array(th.vector("direction"))
-        length = float(np.linalg.norm(direction))
+        length = norm3(direction)
         if length < MIN_DIRECTION_NORM:
             raise InputError(f"{th.key('direction')} = {direction.tolist()} has zero length: "
                              "give the direction of the force on the vehicle")
         thrust = th.number("max_thrust_n", positive=True)
+        if thrust < MIN_THRUST_N:
+            raise InputError(f"{th.key('max_thrust_n')} = {thrust:g} N is below "
+                             f"{MIN_THRUST_N:g} N (no docking thruster is that weak)")
         if thrust > MAX_THRUST_N:
             raise InputError(f"{th.key('max_thrust_n')} = {thrust:g} N is above "
                              f"{MAX_THRUST_N:g} N (a reaction-control thruster)")
@@ -414,7 +426,11 @@ def load_vehicle(path_or_name: str | Path, relative_to: Path | None = None) -> V
     are those of :func:`rvd.config.read_problem_data`; every error is one :class:`InputError`
     line naming the file and the key."""
     path, how = resolve_vehicle_path(path_or_name, relative_to)
-    if not path.exists():
+    try:
+        exists = path.exists()
+    except OSError as exc:  # e.g. a name too long for the file system
+        raise InputError(f"vehicle file {str(path)[:200]!r}: {exc.strerror}") from None
+    if not exists:
         raise InputError(f"vehicle file {str(path)!r} does not exist" + (f" ({how})" if how
                                                                          else ""))
     data = read_problem_data(path, kind="vehicle")
