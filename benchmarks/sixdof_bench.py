@@ -42,7 +42,7 @@ CVODES is variable-step.
 Section 3, **a whole docking run**: ``rvd.docking.simulate.simulate`` on
 ``models/scenarios/lvlh_hold.toml`` with ``time_limit_s = 1000`` and the chaser's port started
 at [150, 0.5, 0.5] m (the gates hold it to 0.1 m/s: it cannot dock before 1000 s; checked:
-status "timeout", last period at 999.9 s), with ``engine="casadi"`` then ``engine="c"``.
+status "timeout", the record ending at 1000 s), with ``engine="casadi"`` then ``engine="c"``.
 10 Hz control, 50 Hz RKG: 10,000 periods, 50,000 steps. First call in this process (builds the
 SX graph of the period Function, and for C generates, compiles or loads the library) against
 later calls (the Functions are cached per structure); a later call is split into its
@@ -877,15 +877,14 @@ def section_docking(quick: bool, out, log) -> dict:
         kernel = kernel_us(args[5], args, 2000 if engine == "c" else 300, 3 if quick else 5)
         w2 = min(walls)
         setup = sum(parts.values())
-        dt = 1.0 / g.control_rate_hz
-        flown = float(r1.t_s[-1] + dt)
+        flown = float(r1.t_s[-1])  # a timed-out record ends at the time limit itself
         full = r1.status == "timeout" and abs(flown - FLIGHT_S) < 1e-6
         if not full:
-            errors.append(f"engine {engine}: status {r1.status}, last period at "
+            errors.append(f"engine {engine}: status {r1.status}, record ends at "
                           f"{r1.t_s[-1]:.2f} s: not a full {FLIGHT_S:g} s flight")
         final_pos[engine] = np.asarray(r1.port_position_m[-1])
         e = {"engine_used": r1.extras.get("engine"), "status": r1.status, "reason": r1.reason,
-             "last_period_start_s": float(r1.t_s[-1]), "flown_s": flown,
+             "last_period_start_s": float(r1.t_s[-2]), "flown_s": flown,
              "first_call_s": w1, "first_call_wall_time_s": r1.wall_time_s,
              "later_calls_s": walls, "later_calls_wall_time_s": internal, "later_min_s": w2,
              "build_s": w1 - w2, "compiled_now": compiled_now, "setup_parts_s": parts,
