@@ -238,6 +238,17 @@ def interrupt_guard() -> Iterator[None]:
 # --------------------------------------------------------------------------------------------
 
 
+def critical():
+    """A block whose renames and clean-up run to the end: a SIGINT/SIGTERM arriving inside is
+    raised after it (for writers of output sets other than :class:`OutputSet`)."""
+    return _critical()
+
+
+def umask() -> int:
+    """The process's umask, read without changing it where /proc allows."""
+    return _umask()
+
+
 def _umask() -> int:
     try:
         with open("/proc/self/status", encoding="ascii") as fh:

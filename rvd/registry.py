@@ -58,7 +58,7 @@ from rvd.model import ModelDescription
 from rvd.transcription.shooting import INTEGRATORS
 
 __all__ = ["UNITS", "FunctionInfo", "function", "function_info", "function_names",
-           "functions", "model", "model_names", "models"]
+           "functions", "model", "model_names", "model_of", "models", "placeholder"]
 
 #: Fields whose Functions are registered (rvd.gravity.load_field names; egm96 at full degree).
 FIELDS = ("point_mass", "j2", "egm96")
@@ -398,6 +398,18 @@ def unit(entry_name: str, io_name: str) -> str:
         kind, rate = _PLACEHOLDERS[io_name]
         return model(entry.model).units_text(kind, rate)
     return UNITS[io_name]
+
+
+def model_of(name: str) -> str | None:
+    """The name of the model description whose blocks name the placeholder inputs and outputs
+    (``x``, ``u``, ``p``, ``xdot``, ``x0``, ``xf``) of Function ``name``, or None."""
+    return _entry(name).model
+
+
+def placeholder(io_name: str) -> tuple[str, bool] | None:
+    """``(vector, is_rate)`` of a placeholder input/output name (``"xdot"`` -> ``("x",
+    True)``), or None for a name with a fixed meaning."""
+    return _PLACEHOLDERS.get(io_name)
 
 
 def function_info(name: str) -> FunctionInfo:
