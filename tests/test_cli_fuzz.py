@@ -785,12 +785,16 @@ def _run_in_process(argv: list[str], state: str) -> tuple[int, str, str]:
     return code, c_out[0] + out_buf.getvalue(), c_err[0] + shown + err_buf.getvalue()
 
 
-def run_case(case: Case, *, subprocess_run: bool = False) -> int:
-    """Run ``rvd`` on one case in a fresh folder, :func:`check` it, return the exit code."""
-    with tempfile.TemporaryDirectory(prefix="rvd-fuzz-") as d:
+def run_case(case: Case, *, subprocess_run: bool = False, layout=None, save=None,
+             checker=None, prefix: str = "rvd-fuzz-") -> int:
+    """Run ``rvd`` on one case in a fresh folder, :func:`check` it, return the exit code.
+    ``layout``, ``save`` and ``checker`` replace :func:`_layout`, :func:`_save` and
+    :func:`check` for another command's cases (tests/test_simulate_fuzz.py)."""
+    layout, save, checker = layout or _layout, save or _save, checker or check
+    with tempfile.TemporaryDirectory(prefix=prefix) as d:
         folder = Path(d) / "work"
         folder.mkdir()
-        problem = _layout(folder, case)
+        problem = layout(folder, case)
         argv = [a.replace("{problem}", str(problem)).replace("{dir}", str(folder))
                 for a in case.argv]
         state = str(Path(d) / "state")  # internal-error reports: never in ~/.local/state
@@ -803,7 +807,7 @@ def run_case(case: Case, *, subprocess_run: bool = False) -> int:
                                       env=env, stdin=subprocess.DEVNULL, capture_output=True,
                                       timeout=SUBPROCESS_TIMEOUT_S)
             except subprocess.TimeoutExpired:
-                _save(case)
+                save(case)
                 pytest.fail(f"no exit after {SUBPROCESS_TIMEOUT_S} s (a hang)\nargv: {argv!r}"
                             f"\n{case!r}")
             code = proc.returncode
@@ -814,7 +818,7 @@ def run_case(case: Case, *, subprocess_run: bool = False) -> int:
         elapsed = time.perf_counter() - t0
         with contextlib.suppress(Exception):  # outside a hypothesis test: no statistics
             event(f"exit {code}")
-        check(case, argv, folder, code, out, err, before, _snapshot(folder), elapsed)
+        checker(case, argv, folder, code, out, err, before, _snapshot(folder), elapsed)
         return code
 
 

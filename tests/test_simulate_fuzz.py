@@ -98,6 +98,7 @@ from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from rvd.outputs import printable
+from tests import test_cli_fuzz as cli_fuzz
 from tests.test_cli_fuzz import (
     BOUND_S,
     FACTORS,
@@ -111,7 +112,6 @@ from tests.test_cli_fuzz import (
     _is_number,
     _option_values,
     _outputs,
-    _run_in_process,
     _snapshot,
     dumps,
     encoded,
@@ -736,36 +736,10 @@ class _KnownFailure(Exception):
 
 
 def run_case(case: SimCase, *, subprocess_run: bool = False) -> int:
-    """Run ``rvd`` on one case in a fresh folder, check it, return the exit code."""
-    with tempfile.TemporaryDirectory(prefix="rvd-simfuzz-") as d:
-        folder = Path(d) / "work"
-        folder.mkdir()
-        problem = _layout(folder, case)
-        argv = [a.replace("{problem}", str(problem)).replace("{dir}", str(folder))
-                for a in case.argv]
-        state = str(Path(d) / "state")  # internal-error reports: never in ~/.local/state
-        before = _snapshot(folder)
-        t0 = time.perf_counter()
-        if subprocess_run:
-            env = dict(os.environ, XDG_STATE_HOME=state, PYTHONWARNINGS="")
-            try:
-                proc = subprocess.run([sys.executable, "-m", "rvd", *argv], cwd=folder,
-                                      env=env, stdin=subprocess.DEVNULL, capture_output=True,
-                                      timeout=SUBPROCESS_TIMEOUT_S)
-            except subprocess.TimeoutExpired:
-                _save(case)
-                pytest.fail(f"no exit after {SUBPROCESS_TIMEOUT_S} s (a hang)\nargv: {argv!r}"
-                            f"\n{case!r}")
-            code = proc.returncode
-            out = proc.stdout.decode("utf-8", errors="backslashreplace")
-            err = proc.stderr.decode("utf-8", errors="backslashreplace")
-        else:
-            code, out, err = _run_in_process(argv, state)
-        elapsed = time.perf_counter() - t0
-        with contextlib.suppress(Exception):  # outside a hypothesis test: no statistics
-            event(f"exit {code}")
-        check_simulate(case, argv, folder, code, out, err, before, _snapshot(folder), elapsed)
-        return code
+    """Run ``rvd`` on one case in a fresh folder, check it (:func:`check_simulate`), return the
+    exit code (the runner of tests/test_cli_fuzz.py with this file's layout and checks)."""
+    return cli_fuzz.run_case(case, subprocess_run=subprocess_run, layout=_layout, save=_save,
+                             checker=check_simulate, prefix="rvd-simfuzz-")
 
 
 # --------------------------------------------------------------------------------------------
