@@ -31,6 +31,13 @@ What ``out_dir`` then holds, for a Function ``<name>``:
 ``.rvd-export.json``
     the marker that says rvd wrote the folder (and what is in it).
 
+An onboard guidance solver (:func:`export_guidance`, ``rvd codegen FILE.toml``) is the same
+package for the Function :func:`rvd.approach.onboard.guidance_function` of a problem, with a
+demo of its own (the initial relative state on the command line, two lines out: the control
+to apply now and the solver status, the format ``rvd guidance`` prints), a README on the
+solver (shrinking horizon, warm start, call sequence) and the code size, static memory and
+time per call measured on the exporting machine.
+
 The folder is written atomically: everything is produced in a temporary sibling folder and
 renamed into place. ``out_dir`` may be missing (its parent must exist), an empty folder, or a
 folder an earlier export wrote (the marker, and nothing but its files and their build
@@ -45,9 +52,12 @@ import json
 import os
 import re
 import shutil
+import subprocess
 import tempfile
 import textwrap
-from dataclasses import dataclass
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
@@ -55,8 +65,9 @@ import casadi as ca
 from rvd import outputs
 from rvd.errors import InputError
 
-__all__ = ["CODEGEN_OPTIONS", "MARKER", "PRECISIONS", "STRICT_FLAGS", "ExportResult",
-           "export_function", "silence_unused_parameters"]
+__all__ = ["CODEGEN_OPTIONS", "GUIDANCE_CODEGEN_OPTIONS", "MARKER", "MEASURE_FLAGS",
+           "PRECISIONS", "STATIC_MEMORY_BUDGET", "STRICT_FLAGS", "ExportResult",
+           "export_function", "export_guidance", "silence_unused_parameters"]
 
 #: The flags every file of an export compiles with (the Makefile's STRICT).
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror")
@@ -101,12 +112,20 @@ _DEFINITION = re.compile(r"^(?:static )?[A-Za-z_][\w \*]*?\b(\w+)\(([^;{}()]*)\)
 
 @dataclass(frozen=True)
 class ExportResult:
-    """What :func:`export_function` wrote.
+    """What :func:`export_function` (or :func:`export_guidance`) wrote.
 
     ``work`` is ``{"arg": sz_arg, "res": sz_res, "iw": sz_iw, "w": sz_w}`` (element counts,
     from the generated header); ``work_bytes`` and ``static_bytes`` are per precision, on an
     LP64 target (8-byte pointers); ``static_bytes`` counts the read-only tables (sparsity
     patterns, constants), there is no writable static data.
+
+    ``sections`` (measured exports only, else empty): per precision, the section sizes in
+    bytes of ``<name>.o`` compiled on the exporting machine with the Makefile's flags
+    (``{"text", "rodata", "data", "bss"}``, from ``size -A``; ``"stack"``, where the compiler
+    reports frame sizes: a bound on the stack one call of ``<name>()`` takes, from GCC's
+    ``-fstack-usage``). ``timing``: per precision, what the export's timing program printed
+    there as ``key=value`` numbers (a guidance export: ``calls``, ``median_ns``, ``max_ns``
+    per call, and ``miss_position_m``, ``miss_velocity_m_s`` of its closed loop), or empty.
     """
 
     name: str
@@ -117,6 +136,40 @@ class ExportResult:
     work_bytes: dict[str, int]
     static_bytes: dict[str, int]
     source_bytes: int
+    sections: dict[str, dict[str, int]] = field(default_factory=dict)
+    timing: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def static_memory_bytes(self, precision: str = "double") -> int:
+        """Work arrays (if the caller makes them static) plus the object's read-only and
+        writable data: measured sections where there are, else the tables in the source."""
+        data = self.sections.get(precision)
+        if data is None:
+            return self.work_bytes[precision] + self.static_bytes[precision]
+        return self.work_bytes[precision] + data["rodata"] + data["data"] + data["bss"]
+
+
+@dataclass(frozen=True)
+class _Doc:
+    """What an export documents beyond the Function's own names and sizes (keys of
+    ``units``, ``notes`` and ``blocks``: ``(kind, io name)``, kind ``"in"``/``"out"``)."""
+
+    description: str
+    source: str
+    command: str  # the command line that writes such an export
+    #: CODEGEN_OPTIONS changed for this export (with the reason in the caller)
+    options: Mapping[str, object] = field(default_factory=dict)
+    units: Mapping[tuple[str, str], str] = field(default_factory=dict)
+    notes: Mapping[tuple[str, str], str] = field(default_factory=dict)
+    blocks: Mapping[tuple[str, str], tuple] = field(default_factory=dict)
+    #: a demo of its own: ``(name, ios) -> C text`` of rvd_demo.c, and its line in README
+    demo: Callable[[str, tuple], str] | None = None
+    demo_what: str = "a demo: inputs from the command line, every output printed"
+    marker: Mapping[str, object] = field(default_factory=dict)
+    #: measured at export: a C timing program (a ``main`` printing ``key=value`` numbers)
+    #: built and run with each build, or "" for the section sizes only; None: not measured
+    timing_program: str | None = None
+    #: ``(sections, facts) -> sections``: the README's sections, changed or added to
+    readme: Callable[[dict, dict], dict] | None = None
 
 
 @dataclass(frozen=True)
@@ -131,6 +184,7 @@ class _IO:
     cols: int
     unit: str
     blocks: tuple[tuple[int, int, str, str, str], ...]  # (start, stop, name, unit, text)
+    note: str = ""  # one line: what it is
 
     @property
     def numel(self) -> int:
@@ -143,13 +197,18 @@ class _IO:
 
 
 def export_function(name_or_function: str | ca.Function, out_dir: str | os.PathLike, *,
-                    precision: tuple[str, ...] | list[str] = PRECISIONS) -> ExportResult:
+                    precision: tuple[str, ...] | list[str] = PRECISIONS,
+                    units: Mapping[str, str] | None = None, description: str | None = None,
+                    source: str | None = None) -> ExportResult:
     """Write the flight-code package of one Function into ``out_dir`` (see the module text).
 
     ``name_or_function``: a name of :func:`rvd.registry.function_names` (its units, source
     and model blocks are documented) or a ``casadi.Function`` (the registered one of that
     name gets the same documentation; another gets its names and sizes only).
     ``precision``: the builds the Makefile makes by default, ``"double"`` and/or ``"float"``.
+    ``units`` (input/output name -> unit, e.g. ``{"t_go": "s"}``), ``description`` (one
+    sentence) and ``source`` (the equations it implements) document a Function the registry
+    does not know, or replace the registry's text.
 
     Raises :class:`InputError` for an unknown name, a bad ``precision``, or an ``out_dir``
     that cannot be (re)placed, before anything is built; a Function whose generated C would
@@ -160,24 +219,53 @@ def export_function(name_or_function: str | ca.Function, out_dir: str | os.PathL
     target, state = _check_out_dir(out_dir)
     outputs.check_interrupt()
     f, info, model = _resolve(name_or_function)
-    ios = _ios(f, info, model)
-    outputs.check_interrupt()
+    doc = _doc_of(name, info, units, description, source)
+    return _export(f, model, doc, target, state, out_dir, precision)
 
+
+def _doc_of(name: str, info, units, description, source) -> _Doc:
+    """The documentation of Function ``name``: its registry entry (``info``, or None),
+    with what the caller gives taking precedence."""
+    known = {}
+    if info is not None:
+        known = {("in", n): u for n, _, u in info.inputs}
+        known.update({("out", n): u for n, _, u in info.outputs})
+    for io_name, unit in (units or {}).items():
+        if not isinstance(io_name, str) or not isinstance(unit, str):
+            raise InputError(f"units must map input/output names to unit strings, got "
+                             f"{io_name!r}: {unit!r}")
+        known[("in", io_name)] = known[("out", io_name)] = unit
+    if description is None:
+        description = info.description if info is not None else \
+            "(not a registered rvd Function)"
+    if source is None:
+        source = info.source if info is not None else "(not given)"
+    return _Doc(description=description, source=source, units=known,
+                command=f"rvd codegen --function {name}")
+
+
+def _export(f: ca.Function, model, doc: _Doc, target: Path, state: str, given,
+            precision: tuple[str, ...]) -> ExportResult:
+    """Write the package of ``f`` into a temporary sibling of ``target`` and rename it into
+    place (``target``/``state`` from :func:`_check_out_dir`)."""
+    ios = _ios(f, doc, model)
+    outputs.check_interrupt()
     parent = target.parent
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.rvd-", dir=parent))
     except OSError as exc:
-        raise InputError(f"--out {os.fspath(out_dir)!r}: cannot write in folder "
+        raise InputError(f"--out {os.fspath(given)!r}: cannot write in folder "
                          f"{str(parent)!r}: {exc.strerror}") from None
     try:
-        result = _write_package(f, info, ios, tmp, precision)
+        result = _write_package(f, doc, ios, tmp, precision)
         outputs.check_interrupt()
-        _install(tmp, target, state, out_dir)
+        _install(tmp, target, state, given)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    return ExportResult(name, target, result["files"], precision, result["work"],
-                        result["work_bytes"], result["static_bytes"], result["source_bytes"])
+    return ExportResult(f.name(), target, result["files"], precision, result["work"],
+                        result["work_bytes"], result["static_bytes"], result["source_bytes"],
+                        result["sections"], result["timing"])
 
 
 def _precisions(precision) -> tuple[str, ...]:
@@ -236,14 +324,11 @@ def _dense(f: ca.Function) -> ca.Function:
     return ca.Function(f.name(), args, [ca.densify(o) for o in outs], f.name_in(), f.name_out())
 
 
-def _ios(f: ca.Function, info, model) -> tuple[_IO, ...]:
-    """Every input and output with its C parameter name, size, unit and blocks."""
+def _ios(f: ca.Function, doc: _Doc, model) -> tuple[_IO, ...]:
+    """Every input and output with its C parameter name, size, unit, blocks and note."""
     from rvd import registry
 
-    units = {}
-    if info is not None:
-        units = {("in", n): u for n, _, u in info.inputs}
-        units.update({("out", n): u for n, _, u in info.outputs})
+    units = doc.units
     items = []
     used: set[str] = set()
     for kind, names, size in (("in", f.name_in(), f.size_in), ("out", f.name_out(), f.size_out)):
@@ -253,12 +338,13 @@ def _ios(f: ca.Function, info, model) -> tuple[_IO, ...]:
             if param in _C_KEYWORDS or param in used or param.startswith("rvd_"):
                 param = f"{kind}_{param}"
             used.add(param)
-            blocks = ()
+            blocks = tuple(doc.blocks.get((kind, io_name), ()))
             placeholder = registry.placeholder(io_name)
             if model is not None and placeholder is not None:
                 blocks = _blocks(model, *placeholder)
             items.append(_IO(kind, i, io_name, param, int(rows), int(cols),
-                             units.get((kind, io_name), ""), blocks))
+                             units.get((kind, io_name), ""), blocks,
+                             doc.notes.get((kind, io_name), "")))
     return tuple(items)
 
 
@@ -388,8 +474,8 @@ def silence_unused_parameters(source: str) -> tuple[str, int]:
     return "\n".join(out_lines), sum(c.count("(void)") for c in casts.values())
 
 
-def _generate(f: ca.Function, folder: Path) -> tuple[str, str]:
-    cg = ca.CodeGenerator(f"{f.name()}.c", CODEGEN_OPTIONS)
+def _generate(f: ca.Function, folder: Path, options=None) -> tuple[str, str]:
+    cg = ca.CodeGenerator(f"{f.name()}.c", {**CODEGEN_OPTIONS, **(options or {})})
     cg.add(f)
     cg.generate(str(folder) + os.sep)
     c_path, h_path = folder / f"{f.name()}.c", folder / f"{f.name()}.h"
@@ -432,10 +518,10 @@ def _c_string(text: str) -> str:
     return f'"{text}"'
 
 
-def _write_package(f: ca.Function, info, ios, folder: Path, precision) -> dict:
+def _write_package(f: ca.Function, doc: _Doc, ios, folder: Path, precision) -> dict:
     name = f.name()
     api = _api(name)
-    source, header = _generate(f, folder)
+    source, header = _generate(f, folder, doc.options)
     work = _work_sizes(name, header)
     externals = _external_names(name, header)
     tables = _TABLE.findall(source)
@@ -444,25 +530,182 @@ def _write_package(f: ca.Function, info, ios, folder: Path, precision) -> dict:
     real = {"double": 8, "float": 4}
     work_bytes = {p: 8 * (work["arg"] + work["res"]) + 8 * work["iw"] + real[p] * work["w"]
                   for p in precision}
+    demo = doc.demo(name, ios) if doc.demo is not None else _demo_source(name, doc, ios)
     texts = {
-        f"{api}.h": _wrapper_header(name, info, ios, work, externals),
+        f"{api}.h": _wrapper_header(name, doc, ios, work, externals),
         f"{api}.c": _wrapper_source(name, ios, work),
-        "rvd_demo.c": _demo_source(name, info, ios),
+        "rvd_demo.c": demo,
         "Makefile": _makefile(name, precision),
     }
     if "float" in precision:
         texts[f"{name}_f.c"] = _float_source(name)
-    files = sorted([f"{name}.c", f"{name}.h", *texts, "README.md", MARKER])
-    texts["README.md"] = _readme(name, info, ios, work, work_bytes, static_bytes, precision,
-                                 len(source.encode()), files)
     for file_name, text in texts.items():
         (folder / file_name).write_text(text, encoding="utf-8")
-    marker = {"written_by": "rvd codegen", "function": name, "rvd": _rvd_version(),
-              "casadi": ca.__version__, "precision": list(precision), "files": files,
-              "build_products": _build_products(name)}
+    sections, timing = {}, {}
+    if doc.timing_program is not None:
+        sections, timing = _measure(folder, name, precision, doc.timing_program)
+    files = sorted([f"{name}.c", f"{name}.h", *texts, "README.md", MARKER])
+    facts = {"name": name, "api": api, "work": work, "work_bytes": work_bytes,
+             "static_bytes": static_bytes, "precision": precision,
+             "options": {**CODEGEN_OPTIONS, **doc.options},
+             "source_bytes": len(source.encode()), "files": files, "sections": sections,
+             "timing": timing}
+    (folder / "README.md").write_text(_readme(doc, ios, facts), encoding="utf-8")
+    marker = {"written_by": "rvd codegen", "function": name, **doc.marker,
+              "rvd": _rvd_version(), "casadi": ca.__version__, "precision": list(precision),
+              "files": files, "build_products": _build_products(name)}
     (folder / MARKER).write_text(json.dumps(marker, indent=2) + "\n", encoding="utf-8")
     return {"files": tuple(files), "work": work, "work_bytes": work_bytes,
-            "static_bytes": static_bytes, "source_bytes": len(source.encode())}
+            "static_bytes": static_bytes, "source_bytes": len(source.encode()),
+            "sections": sections, "timing": timing}
+
+
+# -- measured at export: section sizes (size -A) and time per call ---------------------------
+
+
+#: the flags an export is measured with: the Makefile's defaults
+MEASURE_FLAGS = (*STRICT_FLAGS, "-O2")
+
+
+def _measure(folder: Path, name: str, precision, timing_program: str):
+    """``(sections, timing)`` of the package in ``folder`` (see :class:`ExportResult`),
+    compiled in a subfolder that is removed again; ``({}, {})`` without a C compiler or
+    ``size``. A compile that fails with the strict flags is a bug of the export
+    (RuntimeError)."""
+    from rvd.codegen.build import compiler
+
+    cc, size = compiler(), shutil.which("size")
+    if cc is None or size is None:
+        return {}, {}
+    api = _api(name)
+    work = folder / ".rvd-measure"
+    work.mkdir()
+    try:
+        jobs = {p: [cc, *MEASURE_FLAGS, "-fstack-usage", "-I", str(folder), "-c",
+                    str(folder / f"{name}{'_f' if p == 'float' else ''}.c"), "-o",
+                    str(work / f"{name}_{p}.o")] for p in precision}
+        if timing_program:
+            (work / "rvd_timing.c").write_text(timing_program, encoding="utf-8")
+            for p in precision:
+                flag = ["-DRVD_FLOAT"] if p == "float" else []
+                jobs[f"eval_{p}"] = [cc, *MEASURE_FLAGS, *flag, "-I", str(folder), "-c",
+                                     str(folder / f"{api}.c"), "-o", str(work / f"{api}_{p}.o")]
+                jobs[f"main_{p}"] = [cc, *MEASURE_FLAGS, *flag, "-I", str(folder), "-c",
+                                     str(work / "rvd_timing.c"), "-o", str(work / f"main_{p}.o")]
+        _run_tools(jobs, work)  # a warning of the strict flags: RuntimeError, nothing written
+        try:
+            sections = {p: _sections(size, work / f"{name}_{p}.o") for p in precision}
+        except subprocess.CalledProcessError:  # e.g. $CC a cross compiler `size` cannot read
+            return {}, {}
+        source = (folder / f"{name}.c").read_text(encoding="utf-8")
+        for p in precision:
+            stack = _stack_bound(work / f"{name}_{p}.su", source, name, p)
+            if stack is not None:
+                sections[p]["stack"] = stack
+        timing = {}
+        if timing_program:
+            _run_tools({f"link_{p}": [cc, str(work / f"main_{p}.o"), str(work / f"{api}_{p}.o"),
+                                      str(work / f"{name}_{p}.o"), "-lm", "-o",
+                                      str(work / f"rvd_timing_{p}")] for p in precision}, work)
+            for p in precision:  # one after the other: the timings do not share the machine
+                try:
+                    out = _run_tools({"run": [str(work / f"rvd_timing_{p}")]}, work)["run"]
+                except OSError:  # not a program of this machine ($CC a cross compiler)
+                    return sections, {}
+                timing[p] = {k: float(v) for k, v in re.findall(r"(\w+)=(\S+)", out)}
+        return sections, timing
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _run_tools(jobs: dict[str, list[str]], cwd: Path, timeout_s: float = 600.0):
+    """Run the commands of ``jobs`` side by side (interrupts honoured: they are killed);
+    return each one's output. RuntimeError naming the first that fails."""
+    procs, logs = {}, {}
+    try:
+        for label, argv in jobs.items():
+            logs[label] = open(cwd / f"{label}.log", "w+", encoding="utf-8")  # noqa: SIM115
+            procs[label] = subprocess.Popen(argv, cwd=cwd, stdout=logs[label],
+                                            stderr=subprocess.STDOUT)
+        start = time.monotonic()
+        while any(proc.poll() is None for proc in procs.values()):
+            outputs.check_interrupt()
+            if time.monotonic() - start > timeout_s:
+                raise RuntimeError(f"measuring the export: {sorted(jobs)} took more than "
+                                   f"{timeout_s:g} s")
+            time.sleep(0.02)
+        texts = {}
+        for label, proc in procs.items():
+            logs[label].seek(0)
+            texts[label] = logs[label].read()
+            if proc.returncode != 0:
+                raise RuntimeError(f"measuring the export: {Path(jobs[label][0]).name} exit "
+                                   f"{proc.returncode}: {texts[label][-2000:]}")
+        return texts
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                proc.kill()
+                with contextlib.suppress(Exception):
+                    proc.wait(5)
+        for log in logs.values():
+            log.close()
+
+
+def _stack_bound(su: Path, source: str, name: str, precision: str) -> int | None:
+    """A bound on the stack one call of ``name()`` takes: the deepest chain of calls in the
+    generated ``source`` (the functions each function body calls), each function counted
+    with its frame from GCC's ``-fstack-usage`` file ``su`` (a function the compiler inlined
+    has no entry there: its frame is inside its caller's). None without the file, or with a
+    frame that is not static (a VLA, ``alloca``)."""
+    try:
+        lines = su.read_text(encoding="utf-8").splitlines()
+    except OSError:
+        return None
+    frames = {}
+    for line in lines:
+        parts = line.rsplit("\t", 2)
+        if len(parts) != 3 or not parts[1].isdigit() or parts[2] != "static":
+            return None
+        frames[parts[0].rsplit(":", 1)[-1].split(".")[0]] = int(parts[1])
+    # the compiled names: CasADi's casadi_X are CODEGEN_PREFIX X (<name>_X, <name>_f_X in the
+    # float build), the API's <name>... carry _f after <name> in the float build
+    prefix, entry = (f"{name}_f_", f"{name}_f") if precision == "float" else (f"{name}_", name)
+    lines = source.split("\n")
+    calls: dict[str, set[str]] = {}
+    for m in _DEFINITION.finditer(source):
+        first = source.count("\n", 0, m.start())
+        last = next((j for j in range(first + 1, len(lines)) if lines[j] == "}"), len(lines))
+        body = "\n".join(lines[first + 1:last])
+        calls[m.group(1)] = set(re.findall(rf"\b(casadi_\w+|{name}\w*)\s*\(", body)) - {
+            m.group(1)}
+
+    def compiled(fn: str) -> str:
+        if fn.startswith("casadi_"):
+            return prefix + fn[len("casadi_"):]
+        return entry + fn[len(name):]
+
+    def deepest(fn: str, path: frozenset) -> int:
+        below = [deepest(c, path | {c}) for c in calls.get(fn, ()) if c not in path]
+        return frames.get(compiled(fn), 0) + max(below, default=0)
+
+    return deepest(name, frozenset({name}))
+
+
+def _sections(size: str, obj: Path) -> dict[str, int]:
+    """``{"text", "rodata", "data", "bss"}`` bytes of an object (``size -A``; every section
+    of each kind, e.g. ``.rodata.cst8`` with ``.rodata``)."""
+    text = subprocess.run([size, "-A", str(obj)], capture_output=True, text=True,
+                          check=True).stdout
+    out = dict.fromkeys(("text", "rodata", "data", "bss"), 0)
+    for line in text.splitlines():
+        parts = line.split()
+        if len(parts) < 2 or not parts[1].isdigit():
+            continue
+        for kind in out:
+            if parts[0] == f".{kind}" or parts[0].startswith(f".{kind}."):
+                out[kind] += int(parts[1])
+    return out
 
 
 def _api(name: str) -> str:
@@ -497,6 +740,8 @@ def _io_lines(ios, kind: str) -> list[str]:
                      f"{io.rows} x {io.cols}  unit: {unit}")
         if io.param != io.name:
             lines.append(f" *          C parameter: {io.param}")
+        if io.note:
+            lines += _prose(io.note, indent=" *          ")
         for start, stop, bname, bunit, text in io.blocks:
             where = f"[{start}]" if stop - start == 1 else f"[{start}:{stop}]"
             lines.append(f" *          {where:<8} {_ascii(bname)}  ({_ascii(bunit)})  "
@@ -511,17 +756,16 @@ def _eval_prototype(name: str, ios, indent: str = "    ") -> str:
     return f"int {api}(\n" + ",\n".join(indent + p for p in params) + ")"
 
 
-def _prose(text: str, width: int = 92) -> list[str]:
+def _prose(text: str, width: int = 92, indent: str = " * ") -> list[str]:
     """``text`` as comment lines `` * ...`` of at most ``width`` characters (ASCII)."""
-    return textwrap.wrap(_ascii(text), width, initial_indent=" * ", subsequent_indent=" * ",
+    return textwrap.wrap(_ascii(text), width, initial_indent=indent, subsequent_indent=indent,
                          break_long_words=False, break_on_hyphens=False) or [" *"]
 
 
-def _wrapper_header(name: str, info, ios, work, externals) -> str:
+def _wrapper_header(name: str, doc: _Doc, ios, work, externals) -> str:
     api = _api(name)
     guard = f"RVD_{name.upper()}_WRAPPER_H"
-    description = info.description if info is not None else "(not a registered rvd Function)"
-    source = info.source if info is not None else "(not given)"
+    description, source = doc.description, doc.source
     n_in = sum(io.kind == "in" for io in ios)
     stack = [f"arg[{work['arg']}] (const casadi_real *)", f"res[{work['res']}] (casadi_real *)",
              f"iw[{work['iw']}] (casadi_int)", f"w[{work['w']}] (casadi_real)"]
@@ -667,7 +911,7 @@ def _float_source(name: str) -> str:
 # -- rvd_demo.c -------------------------------------------------------------------------------
 
 
-def _demo_source(name: str, info, ios) -> str:
+def _demo_source(name: str, doc: _Doc, ios) -> str:
     api = _api(name)
     ins = [io for io in ios if io.kind == "in"]
     outs = [io for io in ios if io.kind == "out"]
@@ -704,7 +948,7 @@ def _demo_source(name: str, info, ios) -> str:
             prints.append(f"  print_output({_c_string(label)}, {io.param}, {io.numel});")
         else:
             prints.append(f"  print_output({_c_string(label)}, 0, 0);")
-    description = _ascii(info.description) if info is not None else ""
+    description = _ascii(doc.description)
     lines = [
         f"/* rvd_demo.c: evaluate {name} once from the command line (rvd codegen).",
         f" * {description}",
@@ -837,93 +1081,122 @@ def _makefile(name: str, precision) -> str:
 # -- README.md --------------------------------------------------------------------------------
 
 
-def _readme(name, info, ios, work, work_bytes, static_bytes, precision, source_bytes,
-            files) -> str:
-    api = _api(name)
-    description = info.description if info is not None else "(not a registered rvd Function)"
-    source = info.source if info is not None else "(not given)"
-    ins = [io for io in ios if io.kind == "in"]
-    outs = [io for io in ios if io.kind == "out"]
+def _io_table(items) -> str:
+    notes = any(io.note for io in items)
+    rows = ["| # | name | size (rows x cols) | unit |" + (" what |" if notes else ""),
+            "|---|---|---|---|" + ("---|" if notes else "")]
+    for io in items:
+        rows.append(f"| {io.index} | `{io.name}` | {io.rows} x {io.cols} | "
+                    f"{io.unit or '(not given)'} |" + (f" {io.note} |" if notes else ""))
+        for start, stop, bname, bunit, text in io.blocks:
+            where = f"{start}" if stop - start == 1 else f"{start}:{stop}"
+            rows.append(f"| | {where}: `{bname}` | {stop - start} | {bunit} ({text}) |"
+                        + (" |" if notes else ""))
+    return "\n".join(rows)
 
-    def table(items):
-        rows = ["| # | name | size (rows x cols) | unit |", "|---|---|---|---|"]
-        for io in items:
-            rows.append(f"| {io.index} | `{io.name}` | {io.rows} x {io.cols} | "
-                        f"{io.unit or '(not given)'} |")
-            for start, stop, bname, bunit, text in io.blocks:
-                where = f"{start}" if stop - start == 1 else f"{start}:{stop}"
-                rows.append(f"| | {where}: `{bname}` | {stop - start} | {bunit} ({text}) |")
-        return "\n".join(rows)
 
-    decl = []
-    for io in ios:
-        if io.numel:
-            decl.append(f"casadi_real {io.param}[{io.numel}];  /* {io.name}, "
-                        f"{io.rows} x {io.cols} */")
-    call = f"{api}({', '.join(io.param if io.numel else '0' for io in ios)})"
-    arg_set = "\n".join(f"arg[{io.index}] = {io.param if io.numel else '0'};" for io in ins)
-    res_set = "\n".join(f"res[{io.index}] = {io.param if io.numel else '0'};" for io in outs)
-    builds = {"double": f"`lib{name}.a` and `rvd_demo` (double)",
-              "float": f"`lib{name}_f.a` and `rvd_demo_f` (float)"}
-    mem_rows = ["| | " + " | ".join(precision) + " |", "|---|" + "---|" * len(precision)]
+def _memory_rows(facts) -> list[str]:
+    """The README's memory table (and, where measured, the object's sections)."""
+    precision, work = facts["precision"], facts["work"]
     real = {"double": 8, "float": 4}
-    mem_rows.append("| work arrays, 64-bit target (arg, res: 8-byte pointers) | "
-                    + " | ".join(f"{work_bytes[p]} B" for p in precision) + " |")
+    rows = ["| | " + " | ".join(precision) + " |", "|---|" + "---|" * len(precision)]
+    rows.append("| work arrays, 64-bit target (arg, res: 8-byte pointers) | "
+                + " | ".join(f"{facts['work_bytes'][p]} B" for p in precision) + " |")
     bytes32 = {p: 4 * (work["arg"] + work["res"]) + 8 * work["iw"] + real[p] * work["w"]
                for p in precision}
-    mem_rows.append("| work arrays, 32-bit target (4-byte pointers) | "
-                    + " | ".join(f"{bytes32[p]} B" for p in precision) + " |")
-    mem_rows.append("| read-only tables (sparsity patterns, constants) | "
-                    + " | ".join(f"{static_bytes[p]} B" for p in precision) + " |")
-    mem_rows.append("| writable static data | " + " | ".join("0 B" for _ in precision) + " |")
-    mem_rows.append("| heap | " + " | ".join("none" for _ in precision) + " |")
-    float_row = (f"| `{name}_f.c` | the float build of `{name}.c` (symbols with the suffix "
-                 "`_f`) |\n" if "float" in precision else "")
-    numbers = sum(io.numel for io in ins)
-    example = " ".join(["0"] * min(numbers, 6)) + (" ..." if numbers > 6 else "")
-    text = f"""# `{name}`: C code for flight software
+    rows.append("| work arrays, 32-bit target (4-byte pointers) | "
+                + " | ".join(f"{bytes32[p]} B" for p in precision) + " |")
+    rows.append("| read-only tables (sparsity patterns, constants) | "
+                + " | ".join(f"{facts['static_bytes'][p]} B" for p in precision) + " |")
+    sections = facts["sections"]
+    if sections:
+        rows.append("| measured `.rodata` of the object (tables, literals) | "
+                    + " | ".join(f"{sections[p]['rodata']} B" for p in precision) + " |")
+        rows.append("| measured code size (`.text` of the object) | "
+                    + " | ".join(f"{sections[p]['text']} B" for p in precision) + " |")
+        if all("stack" in sections[p] for p in precision):
+            rows.append("| measured stack of one call of the function (bound, GCC "
+                        "`-fstack-usage`) | "
+                        + " | ".join(f"{sections[p]['stack']} B" for p in precision) + " |")
+        rows.append("| measured writable static data (`.data` + `.bss`) | "
+                    + " | ".join(f"{sections[p]['data'] + sections[p]['bss']} B"
+                                 for p in precision) + " |")
+        rows.append("| **static memory**: work arrays (64-bit) + `.rodata` + `.data` + `.bss` | "
+                    + " | ".join(f"{_static_memory(facts, p)} B ({_kib(_static_memory(facts, p))})"
+                                 for p in precision) + " |")
+    else:
+        rows.append("| writable static data | " + " | ".join("0 B" for _ in precision) + " |")
+    rows.append("| heap | " + " | ".join("none" for _ in precision) + " |")
+    return rows
 
-{description}.
 
-Exported by `rvd codegen --function {name}` (rvd {_rvd_version()}, CasADi {ca.__version__}).
-Source equation: {source}.
+def _static_memory(facts, p: str) -> int:
+    s = facts["sections"][p]
+    return facts["work_bytes"][p] + s["rodata"] + s["data"] + s["bss"]
 
-## Files
 
-| file | what |
-|---|---|
-| `{name}.c`, `{name}.h` | CasADi's generated C99 ({source_bytes} bytes): the function, its API |
-| `{api}.h`, `{api}.c` | the documented header; the entry point `{api}` |
-{float_row}| `rvd_demo.c` | a demo: inputs from the command line, every output printed |
-| `Makefile` | static libraries and demos, strict flags |
-| `{MARKER}` | says that rvd wrote this folder (`rvd codegen` replaces only such a folder) |
+def _kib(n: float) -> str:
+    return f"{n / 1024:.1f} KiB"
 
-## Inputs
 
-Every input and output is a dense matrix, stored column-major in an array of `casadi_real`
-(`double`, or `float` in the float build) of rows x cols numbers. Units are SI; a unit such as
-`m (0:3), m/s (3:6)` gives components 0-2 and 3-5; the named blocks of a model vector follow.
+def _readme(doc: _Doc, ios, facts) -> str:
+    """The flight engineer's README: its sections in order, as ``doc.readme`` leaves them."""
+    sections = _readme_sections(doc, ios, facts)
+    if doc.readme is not None:
+        sections = doc.readme(sections, {**facts, "ios": ios})
+    parts = []
+    for title, body in sections.items():
+        body = _reflow(body.strip("\n"))
+        parts.append(body if title == "" else f"## {title}\n\n{body}")
+    return "\n\n".join(parts) + "\n"
 
-{table(ins)}
 
-## Outputs
+def _reflow(markdown: str, width: int = 92) -> str:
+    """``markdown`` with its prose paragraphs and ``* `` list items re-wrapped to ``width``
+    (names and numbers put into the text make lines of any length); headings, tables and
+    code blocks stay as they are."""
+    out: list[str] = []
+    paragraph: list[str] = []
+    bullet = [False]
+    fenced = False
 
-{table(outs)}
+    def flush():
+        if paragraph:
+            first, rest = ("* ", "  ") if bullet[0] else ("", "")
+            out.extend(textwrap.wrap(" ".join(paragraph), width, initial_indent=first,
+                                     subsequent_indent=rest, break_long_words=False,
+                                     break_on_hyphens=False))
+            paragraph.clear()
+        bullet[0] = False
 
-## Call sequence
+    for line in markdown.split("\n"):
+        if line.startswith("```"):
+            flush()
+            fenced = not fenced
+            out.append(line)
+        elif fenced or not line.strip() or line.startswith(("#", "|")):
+            flush()
+            out.append(line)
+        elif line.startswith("* "):
+            flush()
+            bullet[0] = True
+            paragraph.append(line[2:].strip())
+        elif line.startswith("  ") and not bullet[0]:
+            flush()
+            out.append(line)
+        else:
+            paragraph.append(line.strip())
+    flush()
+    return "\n".join(out)
 
-The simple way (`{api}.h`): the work arrays live on the entry point's stack.
 
-```c
-#include "{api}.h"
-
-{chr(10).join(decl)}
-/* ... fill the inputs ... */
-if ({call} != 0) {{
-    /* evaluation failed (CasADi's return value; not expected for this function) */
-}}
-```
-
+def _own_arrays(name: str, ios) -> str:
+    """The README's paragraph on calling ``<name>()`` with the caller's own work arrays."""
+    ins = [io for io in ios if io.kind == "in"]
+    outs = [io for io in ios if io.kind == "out"]
+    arg_set = "\n".join(f"arg[{io.index}] = {io.param if io.numel else '0'};" for io in ins)
+    res_set = "\n".join(f"res[{io.index}] = {io.param if io.numel else '0'};" for io in outs)
+    return f"""\
 With your own work arrays (`{name}.h`, CasADi's API), e.g. static ones placed where you
 choose, or one set per task:
 
@@ -939,33 +1212,97 @@ casadi_real w[{name}_SZ_W > 0 ? {name}_SZ_W : 1];
 int status = {name}(arg, res, iw, w, 0);  /* 0: success */
 ```
 
-A null input pointer reads as zeros; a null output pointer is not written.
+A null input pointer reads as zeros; a null output pointer is not written."""
 
-## Memory
 
+def _readme_sections(doc: _Doc, ios, facts) -> dict[str, str]:
+    name, api, work, precision = facts["name"], facts["api"], facts["work"], facts["precision"]
+    work_bytes = facts["work_bytes"]
+    ins = [io for io in ios if io.kind == "in"]
+    outs = [io for io in ios if io.kind == "out"]
+    decl = []
+    for io in ios:
+        if io.numel:
+            decl.append(f"casadi_real {io.param}[{io.numel}];  /* {io.name}, "
+                        f"{io.rows} x {io.cols} */")
+    call = f"{api}({', '.join(io.param if io.numel else '0' for io in ios)})"
+    builds = {"double": f"`lib{name}.a` and `rvd_demo` (double)",
+              "float": f"`lib{name}_f.a` and `rvd_demo_f` (float)"}
+    float_row = (f"| `{name}_f.c` | the float build of `{name}.c` (symbols with the suffix "
+                 "`_f`) |\n" if "float" in precision else "")
+    numbers = sum(io.numel for io in ins)
+    example = " ".join(["0"] * min(numbers, 6)) + (" ..." if numbers > 6 else "")
+    code_size = (f"Code size on the exporting machine (`cc {' '.join(MEASURE_FLAGS)}`): "
+                 + ", ".join(f"{facts['sections'][p]['text']} B of `.text` ({p})"
+                             for p in precision)
+                 + f"; on your target: `size lib{name}.a`."
+                 if facts["sections"] else
+                 f"Code size depends on the target and the flags (`size lib{name}.a`).")
+    nbytes = facts["source_bytes"]
+    if facts["options"].get("avoid_stack"):
+        stack_text = (f"The intermediate values are in `w` (CasADi's `avoid_stack` option), "
+                      f"not in local variables; what `{name}()` still needs on the stack is "
+                      "the compiler's register spills (measure with GCC's `-fstack-usage`).")
+    else:
+        stack_text = (f"The scalar intermediates of `{name}()` are local variables (CasADi's "
+                      "`avoid_stack` option off: they live in registers and a fixed stack "
+                      "frame; vectors stay in `w`); its stack need is static (GCC's "
+                      "`-fstack-usage`, no VLA, no `alloca`).")
+    s: dict[str, str] = {}
+    s[""] = f"""\
+# `{name}`: C code for flight software
+
+{doc.description}.
+
+Exported by `{doc.command}` (rvd {_rvd_version()}, CasADi {ca.__version__}).
+Source equation: {doc.source}."""
+    s["Files"] = f"""\
+| file | what |
+|---|---|
+| `{name}.c`, `{name}.h` | CasADi's generated C99 ({nbytes} bytes): the function, its API |
+| `{api}.h`, `{api}.c` | the documented header; the entry point `{api}` |
+{float_row}| `rvd_demo.c` | {doc.demo_what} |
+| `Makefile` | static libraries and demos, strict flags |
+| `{MARKER}` | says that rvd wrote this folder (`rvd codegen` replaces only such a folder) |"""
+    s["Inputs"] = f"""\
+Every input and output is a dense matrix, stored column-major in an array of `casadi_real`
+(`double`, or `float` in the float build) of rows x cols numbers. Units are SI; a unit such as
+`m (0:3), m/s (3:6)` gives components 0-2 and 3-5; the named blocks of a model vector follow.
+
+{_io_table(ins)}"""
+    s["Outputs"] = _io_table(outs)
+    s["Call sequence"] = f"""\
+The simple way (`{api}.h`): the work arrays live on the entry point's stack.
+
+```c
+#include "{api}.h"
+
+{chr(10).join(decl)}
+/* ... fill the inputs ... */
+if ({call} != 0) {{
+    /* evaluation failed (CasADi's return value; not expected for this function) */
+}}
+```
+
+{_own_arrays(name, ios)}"""
+    s["Memory"] = f"""\
 Work-array sizes (`{name}_work()` and the `{name}_SZ_*` macros): sz_arg = {work['arg']},
 sz_res = {work['res']}, sz_iw = {work['iw']}, sz_w = {work['w']} (elements).
 
-{chr(10).join(mem_rows)}
+{chr(10).join(_memory_rows(facts))}
 
 No `malloc`, `calloc`, `realloc` or `free` anywhere (checked in the generated source by the
-export, and on the compiled objects with `nm` by rvd's tests). The intermediate values are in
-`w` (CasADi's `avoid_stack` option), not in local variables; what `{name}()` still needs on
-the stack is the compiler's register spills (measure with GCC's `-fstack-usage`).
+export, and on the compiled objects with `nm` by rvd's tests). {stack_text}
 `{api}()` puts the work arrays on its stack, about {work_bytes[precision[0]]} bytes
 ({precision[0]}, 64-bit), on top: call `{name}()` with your own arrays if that is too much for
-a task's stack. Code size depends on the target and the flags (`size lib{name}.a`).
-
-## Threading and reentrancy
-
+a task's stack. {code_size}"""
+    s["Threading and reentrancy"] = f"""\
 Reentrant and thread-safe: there is no writable static data and no hidden state; every call
 works only in the arrays it is given. Concurrent calls (threads, interrupt handlers) need one
 set of work arrays each (`{api}` has its own on its stack). The `mem` argument is
 unused; `{name}_checkout()` returns 0 and `{name}_release()`, `_incref()`, `_decref()` do
-nothing: they are there for CasADi's generic API.
-
-## Build
-
+nothing: they are there for CasADi's generic API."""
+    s["Build"] = f"""\
 ```sh
 make                                   # {' and '.join(builds[p] for p in precision)}
 make CFLAGS=-O3                        # other flags; the strict ones stay: {' '.join(STRICT_FLAGS)}
@@ -980,20 +1317,16 @@ conversions), so an operation with one of them runs in double and is rounded to 
 target without a double-precision FPU those operations are emulated in software. Float keeps
 about 7 significant digits of each number, and fewer of a result that is a small difference
 of large numbers (a relative state computed from two ECI states of 7e6 m keeps about 0.5 m):
-check the float build on your own inputs before you fly it.
-
-## Demo
-
+check the float build on your own inputs before you fly it."""
+    s["Demo"] = f"""\
 ```sh
 ./rvd_demo --help          # the inputs, their order and units
 ./rvd_demo                 # every input zero
 ./rvd_demo {example}
 ```
 
-prints one line per output, `NAME [UNIT] = numbers` with `%.17g`, column-major.
-
-## How the numbers were verified
-
+prints one line per output, `NAME [UNIT] = numbers` with `%.17g`, column-major."""
+    s["How the numbers were verified"] = f"""\
 The C is CasADi's translation of the same expression graph that rvd evaluates in Python
 (`rvd.function("{name}")`): the same operations in the same order. rvd's test suite
 (`tests/test_codegen.py`) exports a representative set of Functions (Clohessy-Wiltshire, J2
@@ -1019,6 +1352,576 @@ for line, ref in zip(lines, f(*inputs) if f.n_out() > 1 else [f(*inputs)]):
 ```
 
 (with inputs in the physical range of the function: a position on an orbit for gravity, a
-unit quaternion for an attitude).
-"""
-    return text
+unit quaternion for an attitude)."""
+    return s
+
+
+# --------------------------------------------------------------------------------------------
+# The onboard guidance solver of an approach problem
+# --------------------------------------------------------------------------------------------
+
+#: The static-memory budget of a guidance export (work arrays + read-only + writable data).
+STATIC_MEMORY_BUDGET = 256 * 1024
+
+#: CODEGEN_OPTIONS changed for a guidance export. ``avoid_stack`` off: the scalar
+#: intermediates become local variables, which the compiler keeps in registers. Measured on
+#: ocp/vbar_approach.toml's solver (GCC 12, -O2): 45 us per call instead of 78 us, 330 kB of
+#: code instead of 457 kB, half the compile time, and the sanitizer build in 3 s instead of
+#: 58 s (every w[] access is a checked pointer access); the stack frame stays about the same
+#: (5.6 kB against 5.0 kB: GCC spills either way), and it is static (reported in the README).
+GUIDANCE_CODEGEN_OPTIONS: dict[str, object] = {"avoid_stack": False}
+
+#: calls the export-time timing program times (after as many to warm up)
+TIMING_CALLS = 2000
+
+
+def export_guidance(problem_path_or_problem, out_dir: str | os.PathLike, *,
+                    precision: tuple[str, ...] | list[str] = PRECISIONS,
+                    measure: bool = True) -> ExportResult:
+    """Write the flight-code package of the onboard guidance solver of an approach problem
+    (``rvd codegen FILE.toml --out DIR``).
+
+    ``problem_path_or_problem``: an ``ocp/*.toml`` path (read with
+    :func:`rvd.config.load_problem`) or a :class:`rvd.approach.problem.Problem`. The Function
+    is :func:`rvd.approach.onboard.guidance_function` of the problem's
+    :func:`~rvd.approach.onboard.onboard_spec` (name ``rvd_guidance_<problem>``; inputs
+    ``x0, t_go, x_f, lam_ws``, outputs ``u0, U, lam, status, miss``, documented with the
+    units and meanings of :data:`rvd.approach.onboard.GUIDANCE_INPUTS` and ``_OUTPUTS``),
+    exported as :func:`export_function` does, with a demo of its own:
+
+    ``rvd_demo X Y Z VX VY VZ [T_GO]`` (m, m/s, s; ``T_GO`` defaults to the problem's
+    duration; ``x_f`` is the problem's final state, compiled in; ``lam_ws`` = 0) calls the
+    solver once and prints exactly two lines, the format ``rvd guidance FILE.toml --state
+    ...`` prints from Python::
+
+        -1.234567890123e-04 0.000000000000e+00 5.000000000000e-03
+        status: 0 converged
+
+    (the three components of ``u0`` in m/s^2 with ``%.12e``, single spaces; the status code
+    and its word of :data:`rvd.approach.onboard.STATUS_WORDS`). A wrong argument count or an
+    argument that is not a finite number: a usage message on stderr, exit 2. A time to go
+    the solver does not accept (not positive) is its answer, ``status: 2 bad_time``.
+
+    ``measure``: compile the package here (the Makefile's flags) and put its code size,
+    static memory, stack and time per call into the README and the result (skipped without
+    a C compiler or ``size``).
+
+    Raises :class:`InputError` (nothing written) for a bad ``out_dir`` or ``precision``, a
+    problem file that does not load, or a problem the onboard solver cannot represent
+    (:func:`rvd.approach.onboard.onboard_spec`).
+    """
+    from rvd.approach import onboard
+
+    precision = _precisions(precision)
+    target, state = _check_out_dir(out_dir)
+    problem, where = _problem_of(problem_path_or_problem)
+    outputs.check_interrupt()
+    spec = onboard.onboard_spec(problem)  # InputError: a problem the solver cannot represent
+    f = onboard.guidance_function(spec)
+    info = onboard.guidance_info(spec)
+    _check_guidance_interface(f, info)
+    name = _name_of(f)
+    outputs.check_interrupt()
+    facts = {"spec": spec, "problem": problem, "where": where, "intervals": spec.intervals,
+             "words": tuple(onboard.STATUS_WORDS), "source": info.source}
+    notes = {("in", n): text for n, _, _, text in onboard.GUIDANCE_INPUTS}
+    notes.update({("out", n): text for n, _, _, text in onboard.GUIDANCE_OUTPUTS})
+    doc = _Doc(
+        description=info.description,
+        source=info.source,
+        command=f"rvd codegen {where}",
+        options=GUIDANCE_CODEGEN_OPTIONS,
+        units=_doc_of(name, info, None, None, None).units,
+        notes=notes,
+        blocks=_guidance_blocks(),
+        demo=lambda n, ios: _guidance_demo(n, facts),
+        demo_what=("the demo: the initial relative state on the command line, the control "
+                   "to apply now and the solver status out (two lines)"),
+        marker={"kind": "guidance", "problem": problem.name, "problem_file": where},
+        timing_program=_guidance_timing(name, facts) if measure else None,
+        readme=lambda sections, export_facts: _guidance_readme(sections,
+                                                               {**export_facts, **facts}),
+    )
+    return _export(_dense(f), None, doc, target, state, out_dir, precision)
+
+
+def _problem_of(problem_path_or_problem):
+    """``(problem, where)``: the Problem and the name of its file (as given)."""
+    from rvd.approach.problem import Problem
+    from rvd.config import load_problem
+
+    if isinstance(problem_path_or_problem, Problem):
+        return problem_path_or_problem, problem_path_or_problem.source
+    if isinstance(problem_path_or_problem, str | os.PathLike):
+        path = os.fspath(problem_path_or_problem)
+        return load_problem(path), path
+    raise InputError(f"expected a problem file or a Problem, got "
+                     f"{type(problem_path_or_problem).__name__}")
+
+
+def _check_guidance_interface(f: ca.Function, info) -> None:
+    """``f`` has the pinned interface its FunctionInfo states (RuntimeError if not: a bug of
+    the guidance Function, not bad input)."""
+    got = (f.name(), [(f.name_in(i), f.size_in(i)) for i in range(f.n_in())],
+           [(f.name_out(i), f.size_out(i)) for i in range(f.n_out())])
+    want = (info.name, [(n, s) for n, s, _ in info.inputs], [(n, s) for n, s, _ in info.outputs])
+    if got != want or [n for n, _ in got[1]] != ["x0", "t_go", "x_f", "lam_ws"] or \
+            [n for n, _ in got[2]] != ["u0", "U", "lam", "status", "miss"]:
+        raise RuntimeError(f"guidance_function gave {f}, not the pinned interface "
+                           f"{info.name}(x0[6],t_go,x_f[6],lam_ws[6])->(u0[3],U[3xN],lam[6],"
+                           "status,miss[6])")
+
+
+def _guidance_blocks() -> dict[tuple[str, str], tuple]:
+    from rvd.dynamics.relative_motion import CONTROL_BLOCKS, RELATIVE_STATE_BLOCKS
+
+    def blocks(items):
+        out, start = [], 0
+        for b in items:
+            out.append((start, start + b.size, b.name, b.unit, b.description))
+            start += b.size
+        return tuple(out)
+
+    state = blocks(RELATIVE_STATE_BLOCKS)
+    return {("in", "x0"): state, ("in", "x_f"): state, ("out", "miss"): state,
+            ("out", "u0"): blocks(CONTROL_BLOCKS)}
+
+
+def _c_double(value: float) -> str:
+    """A double literal that reads back as ``value`` exactly."""
+    text = repr(float(value))
+    return text if any(c in text for c in ".en") else text + ".0"
+
+
+def _c_doubles(values) -> str:
+    return "{ " + ", ".join(_c_double(v) for v in values) + " }"
+
+
+def _numbers(values) -> str:
+    return " ".join(f"{v:g}" for v in values)
+
+
+def _guidance_demo(name: str, facts) -> str:
+    """rvd_demo.c of a guidance export: six (or seven) numbers in, two lines out."""
+    api = _api(name)
+    spec, problem, n, words = facts["spec"], facts["problem"], facts["intervals"], \
+        facts["words"]
+    listing = ", ".join(f"{c} {w}" for c, w in enumerate(words))
+    usage = [
+        "usage: %s X Y Z VX VY VZ [T_GO]",
+        f"One call of the onboard guidance solver {name}",
+        f"(problem {problem.name}: {n} intervals over the time to go, sample period "
+        f"{spec.sample_period:g} s).",
+        "  X Y Z     chaser position relative to the target, LVLH, m",
+        "  VX VY VZ  chaser velocity relative to the target, rate in LVLH, m/s",
+        f"  T_GO      time to go, s (default {spec.duration:g}, the problem's duration)",
+        "(LVLH: x along V-bar, y = -orbit normal, z toward the Earth centre.)",
+        f"The final state x_f is the problem's: r = {_numbers(spec.x_f[:3])} m, "
+        f"v = {_numbers(spec.x_f[3:])} m/s; no warm start (lam_ws = 0).",
+        "Prints two lines: the control to apply now, u0 (m/s^2, LVLH, %.12e each),",
+        f"and 'status: CODE WORD' ({listing}).",
+        "Exit 0 after a call (whatever the status), 2 on a bad command line.",
+    ]
+    usage_c = "\n".join(
+        [f"  fprintf(to, {_c_string(usage[0] + chr(10))}, prog);"]
+        + [f"  fputs({_c_string(line + chr(10))}, to);" for line in usage[1:]])
+    cases = "\n".join(f'    case {c}: return "{w}";' for c, w in enumerate(words))
+    lines = [
+        f"/* rvd_demo.c: one call of the onboard guidance solver {name} (rvd codegen).",
+        f" * Problem {_ascii(problem.name)}: {_ascii(problem.description)}",
+        " * Built by the Makefile as rvd_demo (double) and rvd_demo_f (float, -DRVD_FLOAT).",
+        " * Output, two lines (the format of `rvd guidance FILE.toml --state ...`):",
+        " *   U0X U0Y U0Z          u0 in m/s^2, printf \"%.12e\", single spaces",
+        f" *   status: CODE WORD    {listing}",
+        " * Exit 0 after a call, 2 on a bad command line, 1 if the call itself fails. */",
+        "#include <stdio.h>",
+        "#include <stdlib.h>",
+        "#include <string.h>",
+        f'#include "{api}.h"',
+        "",
+        f"#define N_INTERVALS {n}",
+        "",
+        "/* the problem's final state (r_ct_lvlh in m, v_ct_lvlh in m/s) and duration (s) */",
+        f"static const double x_f_problem[6] = {_c_doubles(spec.x_f)};",
+        f"static const double t_go_problem = {_c_double(spec.duration)};",
+        "",
+        "static void usage(FILE *to, const char *prog)",
+        "{",
+        usage_c,
+        "}",
+        "",
+        "static const char *status_word(int code)",
+        "{",
+        "  switch (code) {",
+        cases,
+        '    default: return "unknown";',
+        "  }",
+        "}",
+        "",
+        "/* 1 (and *value) if text is one finite number, else 0 */",
+        "static int read_number(const char *text, double *value)",
+        "{",
+        "  char *end = 0;",
+        "  double x = strtod(text, &end);",
+        "  if (end == text || *end != '\\0' || !(x - x == 0.0)) return 0;  /* x - x: nan for"
+        " inf, nan */",
+        "  *value = x;",
+        "  return 1;",
+        "}",
+        "",
+        "int main(int argc, char **argv)",
+        "{",
+        "  casadi_real x0[6], t_go[1], x_f[6], lam_ws[6] = {0};",
+        "  casadi_real u0[3], U[3 * N_INTERVALS], lam[6], status[1], miss[6];",
+        "  double value;",
+        "  int i, code;",
+        '  if (argc == 2 && (strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "--help") == 0)) {',
+        "    usage(stdout, argv[0]);",
+        "    return 0;",
+        "  }",
+        "  if (argc != 7 && argc != 8) {",
+        '    fprintf(stderr, "%s: expected 6 numbers (the state) or 7 (and the time to go), '
+        'got %d\\n", argv[0], argc - 1);',
+        "    usage(stderr, argv[0]);",
+        "    return 2;",
+        "  }",
+        "  for (i = 1; i < argc; ++i) {",
+        "    if (!read_number(argv[i], &value)) {",
+        '      fprintf(stderr, "%s: argument %d (%s) is not a finite number\\n", argv[0], i,'
+        " argv[i]);",
+        "      usage(stderr, argv[0]);",
+        "      return 2;",
+        "    }",
+        "    if (i <= 6) x0[i - 1] = (casadi_real)value;",
+        "    else t_go[0] = (casadi_real)value;",
+        "  }",
+        "  if (argc == 7) t_go[0] = (casadi_real)t_go_problem;",
+        "  for (i = 0; i < 6; ++i) x_f[i] = (casadi_real)x_f_problem[i];",
+        f"  if ({api}(x0, t_go, x_f, lam_ws, u0, U, lam, status, miss) != 0) {{",
+        f'    fprintf(stderr, "%s: {name} failed\\n", argv[0]);',
+        "    return 1;",
+        "  }",
+        "  code = (int)status[0];",
+        '  printf("%.12e %.12e %.12e\\n", (double)u0[0], (double)u0[1], (double)u0[2]);',
+        '  printf("status: %d %s\\n", code, status_word(code));',
+        "  return 0;",
+        "}",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _guidance_timing(name: str, facts) -> str:
+    """The timing program of a guidance export (compiled and run at export with each build,
+    not part of the package): closed loops on the solver's own model, CW with the exact
+    zero-order hold over each sample period (:func:`rvd.approach.onboard.cw_zoh`, evaluated
+    here into constants; the state kept in double), from the problem's initial state to its
+    final time, warm-started as a flight loop is, until TIMING_CALLS calls are timed (after
+    as many to warm up). Then single cold-started calls off the nominal path: the states
+    along the straight line from the initial to the final state (GRID_STATES of them) at
+    each of GRID_TIMES times to go. Prints ``key=value``: ``calls``, ``median_ns``,
+    ``max_ns`` (CLOCK_MONOTONIC around each call), of the first loop ``miss_position_m``,
+    ``miss_velocity_m_s`` (final state against x_f), ``converged`` (calls with status 0),
+    ``not_finite`` (calls with a u0, lam or miss not finite), ``steps``, and of the grid
+    ``grid_calls``, ``grid_not_finite``."""
+    import numpy as np
+
+    from rvd.approach.onboard import cw_zoh
+
+    api = _api(name)
+    spec = facts["spec"]
+    steps = spec.steps
+    holds = [min(spec.sample_period, spec.duration - k * spec.sample_period)
+             for k in range(steps)]
+    zoh = {}
+    for h in sorted(set(holds)):
+        phi, gamma = (np.asarray(ca.DM(m)) for m in cw_zoh(h, spec.n))
+        zoh[h] = np.hstack([phi, gamma])  # 6 x 9, row-major below
+    kinds = sorted(zoh)
+    table = ",\n".join("    " + _c_doubles(zoh[h].ravel()) for h in kinds)
+    which = ", ".join(str(kinds.index(h)) for h in holds)
+    return "\n".join([
+        f"/* rvd_timing.c: {api} in closed loops on CW (rvd codegen, run at export) */",
+        "#define _POSIX_C_SOURCE 199309L",
+        "#include <math.h>",
+        "#include <stdio.h>",
+        "#include <stdlib.h>",
+        "#include <time.h>",
+        f'#include "{api}.h"',
+        f"#define CALLS {TIMING_CALLS}",
+        f"#define STEPS {steps}",
+        "#define GRID_STATES 10",
+        "#define GRID_TIMES 8",
+        "static double now_ns(void)",
+        "{",
+        "  struct timespec t;",
+        "  clock_gettime(CLOCK_MONOTONIC, &t);",
+        "  return 1e9 * (double)t.tv_sec + (double)t.tv_nsec;",
+        "}",
+        "static int by_value(const void *a, const void *b)",
+        "{",
+        "  double x = *(const double *)a, y = *(const double *)b;",
+        "  return (x > y) - (x < y);",
+        "}",
+        "int main(void)",
+        "{",
+        "  /* [Phi Gamma] (6 x 9, row-major) of CW over each distinct hold of the loop */",
+        f"  static const double zoh[{len(kinds)}][54] = {{\n{table}\n  }};",
+        f"  static const int hold[STEPS] = {{ {which} }};",
+        f"  static const double x_init[6] = {_c_doubles(spec.x0)};",
+        f"  static const double x_end[6] = {_c_doubles(spec.x_f)};",
+        f"  const double duration = {_c_double(spec.duration)};",
+        f"  const double period = {_c_double(spec.sample_period)};",
+        "  static double took[CALLS];",
+        "  casadi_real x0[6], t_go[1], x_f[6], lam_ws[6];",
+        f"  casadi_real u0[3], U[3 * {spec.intervals}], lam[6], status[1], miss[6];",
+        "  double x[6], next[6], start, miss_r = 0, miss_v = 0;",
+        "  int i = -CALLS, j, k, m, loop, converged = 0, not_finite = 0, grid_bad = 0;",
+        "  for (j = 0; j < 6; ++j) x_f[j] = (casadi_real)x_end[j];",
+        "  for (loop = 0; i < CALLS; ++loop) {  /* until CALLS calls after the warm-up ones */",
+        "    for (j = 0; j < 6; ++j) { x[j] = x_init[j]; lam_ws[j] = 0; }",
+        "    for (k = 0; k < STEPS && (loop == 0 || i < CALLS); ++k, ++i) {",
+        "      const double *z = zoh[hold[k]];",
+        "      for (j = 0; j < 6; ++j) x0[j] = (casadi_real)x[j];",
+        "      t_go[0] = (casadi_real)(duration - k * period);",
+        "      start = now_ns();",
+        f"      if ({api}(x0, t_go, x_f, lam_ws, u0, U, lam, status, miss) != 0) return 1;",
+        "      if (i >= 0 && i < CALLS) took[i] = now_ns() - start;",
+        "      for (j = 0; j < 6; ++j) lam_ws[j] = lam[j];",
+        "      for (j = 0; j < 6; ++j) {",
+        "        next[j] = 0;",
+        "        for (m = 0; m < 6; ++m) next[j] += z[9 * j + m] * x[m];",
+        "        for (m = 0; m < 3; ++m) next[j] += z[9 * j + 6 + m] * (double)u0[m];",
+        "      }",
+        "      for (j = 0; j < 6; ++j) x[j] = next[j];",
+        "      if (loop == 0) {",
+        "        converged += status[0] == 0;",
+        "        int bad = 0;",
+        "        for (j = 0; j < 6; ++j) bad |= !isfinite((double)lam[j]) ||"
+        " !isfinite((double)miss[j]) || (j < 3 && !isfinite((double)u0[j]));",
+        "        not_finite += bad;",
+        "      }",
+        "    }",
+        "    if (loop == 0) {",
+        "      for (j = 0; j < 3; ++j) miss_r += (x[j] - x_end[j]) * (x[j] - x_end[j]);",
+        "      for (j = 3; j < 6; ++j) miss_v += (x[j] - x_end[j]) * (x[j] - x_end[j]);",
+        "    }",
+        "  }",
+        "  for (k = 0; k < GRID_STATES * GRID_TIMES; ++k) {  /* off the nominal path, cold */",
+        "    double s = (double)(k % GRID_STATES) / GRID_STATES;",
+        "    int bad = 0;",
+        "    for (j = 0; j < 6; ++j) {",
+        "      x0[j] = (casadi_real)((1 - s) * x_init[j] + s * x_end[j]);",
+        "      lam_ws[j] = 0;",
+        "    }",
+        "    t_go[0] = (casadi_real)(duration * (1.0 - (double)(k / GRID_STATES) / GRID_TIMES));",
+        f"    if ({api}(x0, t_go, x_f, lam_ws, u0, U, lam, status, miss) != 0) return 1;",
+        "    for (j = 0; j < 6; ++j) bad |= !isfinite((double)lam[j]) ||"
+        " !isfinite((double)miss[j]) || (j < 3 && !isfinite((double)u0[j]));",
+        "    grid_bad += bad;",
+        "  }",
+        "  qsort(took, CALLS, sizeof took[0], by_value);",
+        '  printf("calls=%d median_ns=%.1f max_ns=%.1f miss_position_m=%.6g '
+        'miss_velocity_m_s=%.6g converged=%d not_finite=%d steps=%d grid_calls=%d '
+        'grid_not_finite=%d\\n", CALLS, took[CALLS / 2], took[CALLS - 1], sqrt(miss_r),'
+        " sqrt(miss_v), converged, not_finite, STEPS, GRID_STATES * GRID_TIMES, grid_bad);",
+        "  return 0;",
+        "}",
+        "",
+    ])
+
+
+def _guidance_measured(facts) -> str:
+    """The README's figures of the timing program: time per call and the closed loop on CW
+    of each build, judged by the problem's verification tolerance."""
+    api, spec, timing = facts["api"], facts["spec"], facts["timing"]
+    constant = ("Every call runs the same operations (fixed iteration and trial counts; "
+                "a choice between two values is a select, not a skipped computation). To "
+                "budget a sample period, time one call on the "
+                f"flight processor with the flight flags (a timer read around `{api}()`); on "
+                "a single-precision FPU time the float build.")
+    if not timing:
+        return ("Not measured at export (no C compiler or `size` there, or not asked for).\n\n"
+                + constant)
+    tol_r, tol_v = spec.position_tolerance_m, spec.velocity_tolerance_m_s
+    rows = ["| build | median per call | worst per call | final miss | converged | not "
+            "finite: loop, off-path | verdict |", "|---|---|---|---|---|---|---|"]
+    bad = []
+    for p, t in timing.items():
+        ok = (t["miss_position_m"] <= tol_r and t["miss_velocity_m_s"] <= tol_v
+              and t["not_finite"] == 0 and t["grid_not_finite"] == 0)
+        if not ok:
+            bad.append(p)
+        rows.append(f"| {p} | {t['median_ns'] / 1e3:.1f} us | {t['max_ns'] / 1e3:.1f} us | "
+                    f"{t['miss_position_m']:.3g} m, {t['miss_velocity_m_s']:.3g} m/s | "
+                    f"{int(t['converged'])} of {int(t['steps'])} | {int(t['not_finite'])} of "
+                    f"{int(t['steps'])}, {int(t['grid_not_finite'])} of "
+                    f"{int(t['grid_calls'])} | "
+                    + ("passed" if ok else "**FAILED**") + " |")
+    warning = ""
+    if bad:
+        warning = (f"\n\n**Do not fly the {' or the '.join(bad)} build of this solver**: "
+                   "above, it gave values that are not finite, or missed the final state "
+                   "beyond the problem's tolerance, and its `status` does not always say so "
+                   "(a `max_iter` or even `converged` with a zero or wrong `u0`). Use the "
+                   "double build, or check `u0`, `lam` and `miss` for finite, plausible "
+                   "values on your side.")
+    calls = int(next(iter(timing.values()))["calls"])
+    return f"""\
+Measured at export on the exporting machine (`cc {' '.join(MEASURE_FLAGS)}`): closed loops
+over the whole approach, {spec.steps} calls each ({spec.sample_period:g} s apart), from the
+problem's initial state, warm-started (`lam` -> `lam_ws`), the state propagated between the
+calls on the solver's own model (CW, exact zero-order hold, in double); {calls} calls timed
+one by one with CLOCK_MONOTONIC after as many to warm up. The final miss of the loop is judged
+by the problem's verification tolerance ({tol_r:g} m, {tol_v:g} m/s); rvd's tests fly the
+double build on the exact nonlinear relative motion too. Off-path: cold-started single calls
+at states along the straight line from the initial to the final state, at times to go from
+the whole duration down to 1/8 of it. A build passes when the loop ends within the tolerance
+and no call gives a `u0`, `lam` or `miss` that is not finite.
+
+{chr(10).join(rows)}
+
+The worst time includes whatever else the machine did meanwhile. `converged` counts the
+calls with status 0: the KKT tolerance ({spec.kkt_tol:g}) can be finer than single precision
+resolves, so the float build may end every call with `max_iter`.{warning}
+
+{constant}"""
+
+
+_STATUS_MEANING = (
+    "the KKT residual met the tolerance: apply `u0`",
+    "the iteration cap came first: `u0` is the last iterate's control (within the thrust "
+    "bounds; check `miss` before flying it)",
+    "`t_go` is not positive or not finite: no plan (`u0`, `U`, `lam` = 0; `miss` = `x0 - x_f`):"
+    " do not fly it",
+)
+
+
+def _guidance_readme(s: dict[str, str], facts) -> dict[str, str]:
+    """The README of a guidance export: the generic sections, with the solver, its call
+    sequence (warm start), timing and memory, the demo and its verification its own."""
+    name, api, problem, spec = facts["name"], facts["api"], facts["problem"], facts["spec"]
+    n, where, precision, words = facts["intervals"], facts["where"], facts["precision"], \
+        facts["words"]
+    statuses = "\n".join(f"| {c} | `{w}` | {_STATUS_MEANING[c]} |" for c, w in enumerate(words))
+    out: dict[str, str] = {}
+    out[""] = f"""\
+# `{name}`: onboard guidance solver of `{problem.name}`, C for flight software
+
+{problem.description}: the shrinking-horizon guidance solver of this approach problem as
+C99 (no heap, no writable static data, reentrant; double and float builds).
+
+Exported by `rvd codegen {where}` (rvd {_rvd_version()}, CasADi {ca.__version__}) from
+`rvd.approach.onboard.guidance_function`. Source: {facts['source']}."""
+    out["The guidance solver"] = f"""\
+Each call plans the rest of the approach from the current relative state `x0`: {n} control
+intervals that cover the time to go `t_go` and end at the final state `x_f` (here the
+problem's: r = {_numbers(spec.x_f[:3])} m, v = {_numbers(spec.x_f[3:])} m/s). Interval 0
+lasts one sample period, T_s = {spec.sample_period:g} s (or `t_go` if less): its control `u0`
+(= column 0 of `U`) is the one to apply now, held until the next call. Intervals 1..{n - 1}
+share the rest of `t_go` equally (a grid fine where the control acts now, coarse further
+out). The plan minimizes the delta-v of per-axis thrusters (the L1 norm of the control, with
+a small quadratic term) within |a_i| <= {spec.a_max:g} m/s^2 on each LVLH axis, on the
+Clohessy-Wiltshire model (mean motion {spec.n:.10g} rad/s) with the exact zero-order hold;
+the terminal condition is soft (weight 1/eps, eps = {spec.eps:g}), so every state gets a
+plan, also one from which `x_f` cannot be reached in time: `miss` then shows by how much.
+
+Shrinking horizon: the final time stays fixed. Call the solver once per sample period, with
+the new measured state and `t_go` = {spec.duration:g} s (the problem's duration) minus the
+time flown: {spec.steps} calls for the whole approach; the last intervals shrink with `t_go`.
+
+The solver is a dual semismooth Newton method on the 6 multipliers of the terminal
+condition: {spec.iterations} iterations, each with {spec.line_search_trials} backtracking
+trial steps, all of them always run (no data-dependent loop, no solver library; a choice
+between two values is a select, both computed): every call does the same work, so its worst
+time is its typical time on a quiet processor (see Timing and a closed loop at export). It
+starts from the better of the warm start `lam_ws` and the minimum-energy multiplier.
+`status` says how it ended:
+
+| status | word | meaning |
+|---|---|---|
+{statuses}
+
+(status 0 when the KKT residual is at most {spec.kkt_tol:g}, in terminal-weighted metres.)
+The mathematics: the docstring of `rvd.approach.onboard`."""
+    for key in ("Files", "Inputs", "Outputs"):
+        out[key] = s[key]
+    out["Call sequence"] = f"""\
+Once per sample period ({spec.sample_period:g} s), with the multiplier of the previous call
+as the warm start (`lam` -> `lam_ws`; zeros at the first call):
+
+```c
+#include <string.h>
+#include "{api}.h"
+
+static casadi_real lam_ws[6];                 /* warm start: zeros before the first call */
+static const casadi_real x_f[6] = {{ {', '.join(f'{v:g}' for v in spec.x_f)} }};
+
+/* x0: measured relative state (m, m/s, LVLH); t_go: time left (s); a_cmd: out (m/s^2) */
+int guidance_step(const casadi_real x0[6], casadi_real t_go, casadi_real a_cmd[3])
+{{
+  casadi_real u0[3], U[3 * {n}], lam[6], status, miss[6];
+  if ({api}(x0, &t_go, x_f, lam_ws, u0, U, lam, &status, miss) != 0) return -1;
+  if (status == 2) return 2;                  /* bad_time: no plan, keep lam_ws */
+  memcpy(lam_ws, lam, sizeof lam);            /* the warm start of the next call */
+  memcpy(a_cmd, u0, sizeof u0);               /* hold until the next call */
+  return (int)status;                         /* 0 converged, 1 max_iter */
+}}
+```
+
+`lam_ws` is the only thing that passes from one call to the next, and the caller keeps it:
+the library has no state. A cold start (`lam_ws` = 0) is always allowed (the solver then
+starts from the minimum-energy multiplier); a warm start from the previous call saves
+iterations when the state follows the plan.
+
+{_own_arrays(name, facts['ios'])}"""
+    verdict = ""
+    if facts["sections"]:
+        worst = max(_static_memory(facts, p) for p in precision)
+        verdict = (f"\n\n**Static memory**, the work arrays made static plus the object's "
+                   f"read-only and writable data: at most {worst} B = {_kib(worst)} "
+                   f"({'within' if worst < STATIC_MEMORY_BUDGET else 'OVER'} the "
+                   f"{_kib(STATIC_MEMORY_BUDGET)} budget). Measured with "
+                   f"`cc {' '.join(MEASURE_FLAGS)}` and `size -A` on the exporting machine.")
+    out["Memory"] = s["Memory"] + verdict
+    out["Timing and a closed loop at export"] = _guidance_measured(facts)
+    for key in ("Threading and reentrancy", "Build"):
+        out[key] = s[key]
+    start = _numbers(spec.x0)
+    out["Demo"] = f"""\
+```sh
+./rvd_demo --help
+./rvd_demo {start}              # the problem's initial state, t_go = {spec.duration:g} s
+./rvd_demo {start} {spec.duration / 2:g}         # and a time to go of {spec.duration / 2:g} s
+```
+
+takes the initial relative state as six numbers (X Y Z in m, VX VY VZ in m/s, LVLH) and an
+optional seventh, the time to go in s (default {spec.duration:g}, the problem's duration);
+`x_f` is the problem's final state, compiled in; no warm start (`lam_ws` = 0). It calls the
+solver once and prints exactly two lines:
+
+```
+U0X U0Y U0Z
+status: CODE WORD
+```
+
+the three components of `u0` in m/s^2 with printf `%.12e`, separated by single spaces, and
+the status code with its word ({', '.join(f'{c} `{w}`' for c, w in enumerate(words))}).
+`rvd guidance {where} --state X Y Z VX VY VZ` (and `--time-to-go T` for a seventh number)
+prints the same two lines from the Python (CasADi) version of this solver. A wrong number
+of arguments or an argument that is not a finite number: a usage message on stderr and exit
+2. `rvd_demo_f` is the float build."""
+    out["How the numbers were verified"] = f"""\
+The C is CasADi's translation of the expression graph that `rvd guidance` evaluates in
+Python: the same operations in the same order. rvd's test suite
+(`tests/test_codegen_guidance.py`) exports this problem's solver, builds it with the strict
+flags ({' '.join(STRICT_FLAGS)}) and with `-fsanitize=address,undefined`, and checks that
+
+* `rvd_demo` prints what `rvd guidance {where} --state ...` prints, on several states (the
+  numbers to 1e-9 relative, the status identical);
+* `nm` finds no `malloc`, `calloc`, `realloc` or `free` in the libraries;
+* the library, called through ctypes once per sample period in a closed loop on the exact
+  nonlinear relative motion (Henderson (2.9), CVODES), brings the chaser to the final state
+  within the problem's verification tolerance;
+* the static memory stays under {_kib(STATIC_MEMORY_BUDGET)}."""
+    return out

@@ -1,11 +1,19 @@
-"""``rvd codegen --function NAME --out DIR``: export one registered model Function as a
-flight-code package (:mod:`rvd.codegen.export`): C99 without heap memory, a documented
-header, a Makefile for static libraries (double and float) and a demo program, a README.
+"""``rvd codegen FILE.toml --out DIR`` and ``rvd codegen --function NAME --out DIR``: C code
+for flight software (:mod:`rvd.codegen.export`): C99 without heap memory, a documented header,
+a Makefile for static libraries (double and float) and a demo program, a README.
+
+``FILE.toml`` (an ``ocp/`` approach problem) exports its onboard guidance solver
+(:func:`rvd.codegen.export.export_guidance`: the shrinking-horizon MPC of
+:mod:`rvd.approach.onboard`, with a demo ``rvd_demo X Y Z VX VY VZ [T_GO]`` that prints the
+control to apply now and the solver status, as ``rvd guidance FILE.toml --state ...`` does);
+a problem that solver cannot represent is refused (exit 2). ``--function NAME`` exports one
+registered model Function (:func:`rvd.codegen.export.export_function`). Exactly one of the
+two is given (exit 2 otherwise).
 
 ``DIR`` is written atomically (a temporary sibling folder renamed into place): it may be
 missing, empty, or an earlier export (then it is replaced); a file or a folder with other
 content is refused (exit 2), as is an unknown NAME (one line with the closest names).
-Nothing is left half written on an error or an interrupt."""
+Nothing is written on bad input, nothing is left half written on an error or an interrupt."""
 
 from __future__ import annotations
 
@@ -15,21 +23,28 @@ from rvd.commands import command
 
 
 def _arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--function", metavar="NAME", required=True,
-                   help="the registered Function to export (`rvd functions` lists them), "
-                        "e.g. rvd_gravity_j2_px")
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("file", metavar="FILE.toml", nargs="?", default=None,
+                      help="an approach problem (ocp/*.toml): export its onboard guidance "
+                           "solver")
+    what.add_argument("--function", metavar="NAME",
+                      help="the registered Function to export (`rvd functions` lists them), "
+                           "e.g. rvd_gravity_j2_px")
     p.add_argument("--out", metavar="DIR", required=True,
                    help="the folder to write (missing, empty, or an earlier rvd export)")
 
 
-@command("codegen", "Export a model Function as C for flight software (C99, no heap, "
-         "double and float builds, header, Makefile, demo, README); exit 2 on bad input.",
-         _arguments)
+@command("codegen", "Export C for flight software (C99, no heap, double and float builds, "
+         "header, Makefile, demo, README): the onboard guidance solver of FILE.toml, or one "
+         "model Function (--function NAME); exit 2 on bad input.", _arguments)
 def run(args: argparse.Namespace) -> int:
     from rvd import outputs
-    from rvd.codegen.export import export_function
+    from rvd.codegen.export import STATIC_MEMORY_BUDGET, export_function, export_guidance
 
-    result = export_function(args.function, args.out)
+    if args.file is not None:
+        result = export_guidance(args.file, args.out)
+    else:
+        result = export_function(args.function, args.out)
     work = result.work
     lines = [
         f"{result.name}: wrote {result.out_dir} ({len(result.files)} files, "
@@ -39,7 +54,20 @@ def run(args: argparse.Namespace) -> int:
         + ", ".join(f"{result.work_bytes[p]} B {p}" for p in result.precision) + ")",
         "  read-only data: " + ", ".join(f"{result.static_bytes[p]} B {p}"
                                          for p in result.precision) + "; no heap",
-        f"  build: make -C {result.out_dir}  (see README.md)",
     ]
+    if result.sections:
+        lines.append("  measured here (cc -O2): code " + ", ".join(
+            f"{result.sections[p]['text']} B {p}" for p in result.precision)
+            + "; static memory " + ", ".join(
+            f"{result.static_memory_bytes(p)} B {p}" for p in result.precision)
+            + f" (budget {STATIC_MEMORY_BUDGET} B)")
+    for p, t in result.timing.items():
+        lines.append(f"  closed loop here ({p}): median {t['median_ns'] / 1e3:.1f} us, worst "
+                     f"{t['max_ns'] / 1e3:.1f} us per call; final miss "
+                     f"{t['miss_position_m']:.3g} m, {t['miss_velocity_m_s']:.3g} m/s"
+                     + (f"; WARNING: not finite in {int(t['not_finite'] + t['grid_not_finite'])}"
+                        f" of {int(t['steps'] + t['grid_calls'])} calls, do not fly this build "
+                        "(README.md)" if t["not_finite"] + t["grid_not_finite"] else ""))
+    lines.append(f"  build: make -C {result.out_dir}  (see README.md)")
     print(outputs.printable("\n".join(lines), newlines=True))
     return 0
