@@ -229,6 +229,11 @@ def _entries() -> dict[str, _Entry]:
     add("rvd_cw_aug_xdot", model_f("cw"),
         "Clohessy-Wiltshire as f(x, u, p), p = (n,) (model cw)",
         f"{_HENDERSON} Eq. (2.20)", "cw")
+    add("rvd_cw_zoh", lambda: rm().cw_zoh_function(),
+        "exact zero-order-hold transition (Phi, Gamma) of Clohessy-Wiltshire over a step h",
+        f"{_HENDERSON} Eq. (2.20) solved in closed form (Clohessy & Wiltshire 1960)",
+        units={"Phi": "1 (position/velocity rows: m/m, m/(m/s), (m/s)/m ...)",
+               "Gamma": "s^2 (rows 0:3), s (rows 3:6)"})
     add("rvd_rel_linear_xdot", lambda: rm().linear_function(),
         "relative motion linearized with the gravity gradient, reference quantities as inputs",
         f"{_HENDERSON} Eq. (2.15)")

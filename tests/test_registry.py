@@ -28,7 +28,8 @@ def infos():
 
 
 def expected_names():
-    names = ["rvd_cw_xdot", "rvd_cw_aug_xdot", "rvd_rel_linear_xdot", "rvd_lvlh_rates",
+    names = ["rvd_cw_xdot", "rvd_cw_aug_xdot", "rvd_cw_zoh", "rvd_rel_linear_xdot",
+             "rvd_lvlh_rates",
              "rvd_cw_aug_xdot_rk4_step", "rvd_cw_aug_xdot_rkg_step"]
     for f in ("point_mass", "j2", "egm96"):
         names += [f"rvd_gravity_{f}_accel", f"rvd_gravity_{f}_px", f"rvd_gravity_{f}_potential",

@@ -86,6 +86,7 @@ import casadi as ca
 import numpy as np
 
 from rvd.approach.problem import Problem
+from rvd.dynamics.relative_motion import cw_zoh, cw_zoh_function
 from rvd.errors import InputError
 
 __all__ = ["GUIDANCE_INPUTS", "GUIDANCE_OUTPUTS", "STATUS_WORDS", "ClosedLoopResult",
@@ -119,80 +120,6 @@ GUIDANCE_OUTPUTS = (
      "or not finite (u0 = U = 0, lam = 0)"),
     ("miss", (6, 1), _STATE_UNIT, "planned terminal miss x_N - x_f (status 2: x0 - x_f)"),
 )
-
-
-# --------------------------------------------------------------------------------------------
-# Exact zero-order hold of CW in closed form
-# --------------------------------------------------------------------------------------------
-
-
-def cw_zoh(h, n):
-    r"""``(Phi, Gamma)``: the exact zero-order-hold transition of the CW equations over a step
-    ``h`` [s] at mean motion ``n`` [rad/s] (``n > 0``), Henderson's LVLH (x along V-bar,
-    y = -orbit normal, z toward the Earth centre); :math:`x(h) = \Phi x(0) + \Gamma a`,
-    :math:`a` [m/s^2] held constant. A pure function of CasADi values (SX, MX, DM, float).
-
-    With :math:`s = \sin nh`, :math:`c = \cos nh`, :math:`o = 1 - c = 2\sin^2(nh/2)` (no
-    cancellation for small steps):
-
-    .. math::
-        \Phi = \begin{bmatrix}
-        1 & 0 & -6(s - nh) & (4s - 3nh)/n & 0 & 2o/n\\
-        0 & c & 0 & 0 & s/n & 0\\
-        0 & 0 & 4 - 3c & -2o/n & 0 & s/n\\
-        0 & 0 & 6n\,o & 4c - 3 & 0 & 2s\\
-        0 & -ns & 0 & 0 & c & 0\\
-        0 & 0 & 3ns & -2s & 0 & c\end{bmatrix},\quad
-        \Gamma = \int_0^h \Phi(\tau)\begin{bmatrix}0\\ I_3\end{bmatrix}d\tau = \begin{bmatrix}
-        4o/n^2 - \tfrac32 h^2 & 0 & 2(h - s/n)/n\\
-        0 & o/n^2 & 0\\
-        -2(h - s/n)/n & 0 & o/n^2\\
-        4s/n - 3h & 0 & 2o/n\\
-        0 & s/n & 0\\
-        -2o/n & 0 & s/n\end{bmatrix}
-
-    Source: henderson_1992_nasa_cr185676 Eq. (2.20) solved in closed form (Clohessy &
-    Wiltshire 1960; Vallado 2013 Eq. (6-66) in the radial / along-track / cross-track frame,
-    mapped into Henderson's LVLH: x = along-track, y = -cross-track, z = -radial).
-    """
-    nh = n * h
-    s, c = ca.sin(nh), ca.cos(nh)
-    o = 2 * ca.sin(nh / 2) ** 2
-    lag = (h - s / n) / n  # the integral of (1 - cos n tau) / n: the secular along-track term
-    phi = _sparse_matrix((6, 6), h, n, {
-        (0, 0): 1, (0, 2): -6 * (s - nh), (0, 3): (4 * s - 3 * nh) / n, (0, 5): 2 * o / n,
-        (1, 1): c, (1, 4): s / n,
-        (2, 2): 4 - 3 * c, (2, 3): -2 * o / n, (2, 5): s / n,
-        (3, 2): 6 * n * o, (3, 3): 4 * c - 3, (3, 5): 2 * s,
-        (4, 1): -n * s, (4, 4): c,
-        (5, 2): 3 * n * s, (5, 3): -2 * s, (5, 5): c})
-    gamma = _sparse_matrix((6, 3), h, n, {
-        (0, 0): 4 * o / n**2 - 1.5 * h**2, (0, 2): 2 * lag,
-        (1, 1): o / n**2,
-        (2, 0): -2 * lag, (2, 2): o / n**2,
-        (3, 0): 4 * s / n - 3 * h, (3, 2): 2 * o / n,
-        (4, 1): s / n,
-        (5, 0): -2 * o / n, (5, 2): s / n})
-    return phi, gamma
-
-
-def _sparse_matrix(shape, h, n, entries):
-    """A matrix of the CasADi type of ``h``/``n`` (SX, MX, else DM) holding ``entries``
-    (``(row, col) -> value``) and structural zeros elsewhere (the in-plane / cross-track
-    decoupling of CW then costs nothing in the products of generated code)."""
-    kind = next((t for t in (ca.SX, ca.MX) if isinstance(h, t) or isinstance(n, t)), ca.DM)
-    M = kind(*shape)
-    for (i, j), value in entries.items():
-        M[i, j] = value
-    return M
-
-
-def cw_zoh_function(sym=ca.SX) -> ca.Function:
-    """``rvd_cw_zoh``: (h, n) -> (Phi, Gamma), :func:`cw_zoh`."""
-    h = sym.sym("h")
-    n = sym.sym("n")
-    phi, gamma = cw_zoh(h, n)
-    return ca.Function("rvd_cw_zoh", [h, n], [phi, gamma], ["h", "n"], ["Phi", "Gamma"])
 
 
 # --------------------------------------------------------------------------------------------

@@ -1614,7 +1614,7 @@ def _guidance_demo(name: str, facts) -> str:
 def _guidance_timing(name: str, facts) -> str:
     """The timing program of a guidance export (compiled and run at export with each build,
     not part of the package): closed loops on the solver's own model, CW with the exact
-    zero-order hold over each sample period (:func:`rvd.approach.onboard.cw_zoh`, evaluated
+    zero-order hold over each sample period (:func:`rvd.dynamics.relative_motion.cw_zoh`, evaluated
     here into constants; the state kept in double), from the problem's initial state to its
     final time, warm-started as a flight loop is, until TIMING_CALLS calls are timed (after
     as many to warm up). Then single cold-started calls off the nominal path: the states
@@ -1626,7 +1626,7 @@ def _guidance_timing(name: str, facts) -> str:
     ``grid_calls``, ``grid_not_finite``."""
     import numpy as np
 
-    from rvd.approach.onboard import cw_zoh
+    from rvd.dynamics.relative_motion import cw_zoh
 
     api = _api(name)
     spec = facts["spec"]
