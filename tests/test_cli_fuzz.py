@@ -665,20 +665,27 @@ def _save(case: Case) -> None:
         Path(folder, "last.warm.json").write_bytes(case.warm)
 
 
+def assert_fail_safe(code, out: str, err: str, after: dict, elapsed: float,
+                     report: str) -> None:
+    """What every command's run must show, whatever it was asked: exit code in {0, 2, 3}, no
+    traceback, a bounded time, no leaked warning, no temporary left behind."""
+    assert code in (0, 2, 3), "exit code not in {0, 2, 3}" + report
+    assert "Traceback" not in err and "Traceback" not in out, "a traceback" + report
+    assert elapsed < BOUND_S, f"took {elapsed:.1f} s (bound {BOUND_S} s)" + report
+    leaked = [line for line in (err + out).splitlines()
+              if re.search(r"\b[A-Z]\w*Warning: |WARNING\(", line)]
+    assert not leaked, f"warnings leaked to the terminal: {leaked[:3]}" + report
+    leftovers = [p for p in after if ".rvd-tmp" in p]
+    assert not leftovers, f"temporaries left: {leftovers}" + report
+
+
 def check(case: Case, argv: list[str], folder: Path, code, out: str, err: str,
           before: dict, after: dict, elapsed: float) -> None:
     """The properties every example must have (see the module docstring)."""
     report = (f"\nexit code {code} after {elapsed:.2f} s\nargv: {argv!r}\n"
               f"stderr:\n{err}\nstdout (first 500 chars):\n{out[:500]}\n{case!r}")
     try:
-        assert code in (0, 2, 3), "exit code not in {0, 2, 3}" + report
-        assert "Traceback" not in err and "Traceback" not in out, "a traceback" + report
-        assert elapsed < BOUND_S, f"took {elapsed:.1f} s (bound {BOUND_S} s)" + report
-        leaked = [line for line in (err + out).splitlines()
-                  if re.search(r"\b[A-Z]\w*Warning: |WARNING\(", line)]
-        assert not leaked, f"warnings leaked to the terminal: {leaked[:3]}" + report
-        leftovers = [p for p in after if ".rvd-tmp" in p]
-        assert not leftovers, f"temporaries left: {leftovers}" + report
+        assert_fail_safe(code, out, err, after, elapsed, report)
         if code != 0:
             assert err.strip(), "a failure without a message" + report
             assert out == "", "a failure printed on stdout" + report

@@ -100,7 +100,6 @@ from hypothesis import strategies as st
 from rvd.outputs import printable
 from tests import test_cli_fuzz as cli_fuzz
 from tests.test_cli_fuzz import (
-    BOUND_S,
     FACTORS,
     INF,
     NAN,
@@ -649,14 +648,7 @@ def check_simulate(case: SimCase, argv: list[str], folder: Path, code, out: str,
     report = (f"\nexit code {code} after {elapsed:.2f} s\nargv: {argv!r}\n"
               f"stderr:\n{err[-3000:]}\nstdout (first 500 chars):\n{out[:500]}\n{case!r}")
     try:
-        assert code in (0, 2, 3), "exit code not in {0, 2, 3}" + report
-        assert "Traceback" not in err and "Traceback" not in out, "a traceback" + report
-        assert elapsed < BOUND_S, f"took {elapsed:.1f} s (bound {BOUND_S} s)" + report
-        leaked = [line for line in (err + out).splitlines()
-                  if re.search(r"\b[A-Z]\w*Warning: |WARNING\(", line)]
-        assert not leaked, f"warnings leaked to the terminal: {leaked[:3]}" + report
-        leftovers = [p for p in after if ".rvd-tmp" in p]
-        assert not leftovers, f"temporaries left: {leftovers}" + report
+        cli_fuzz.assert_fail_safe(code, out, err, after, elapsed, report)
         changed = _changed(before, after)
         for name in ("problem.toml", "vehicle.toml"):
             assert name not in changed, f"the input {name} was replaced" + report
