@@ -308,7 +308,7 @@ def _entries() -> dict[str, _Entry]:
 #: ``registry_models()`` -> ``{model name: builder}``. Imported when the registry is first
 #: asked for, never at import.
 EXTENSION_MODULES = ("rvd.dynamics.attitude", "rvd.dynamics.atmosphere", "rvd.dynamics.sixdof",
-                     "rvd.dynamics.docking")
+                     "rvd.dynamics.docking", "rvd.sins.model", "rvd.rocket.model")
 
 
 def _extensions():
