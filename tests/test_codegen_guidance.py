@@ -217,26 +217,20 @@ def test_the_comparison_catches_a_slightly_different_state(built, capsys):
     assert _relative(u_c, u_py) > RTOL
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the float build of the onboard solver gives a non-finite miss and a zero u0 (or a wrong "
-    "one, with status 0) at some cold-started states, e.g. (-640.5, 0, 0, 0, 0, 0) with "
-    "t_go = 1800 s: rvd.approach.onboard's numerics in single precision; the export's "
-    "README marks the float build FAILED (test_readme_verdicts_match_the_builds)"))
 def test_float_demo_prints_the_pinned_lines_close_to_double(built):
-    """The float build: the same two lines; u0 within 1e-4 of the double build's, relative to
-    the thrust bound (single-precision intermediates, epsilon 6e-8, through the fixed Newton
-    iterations; its status may be max_iter where the 1e-6 KKT tolerance is below float
-    resolution)."""
+    """The float build: the same two lines; u0 within 1e-5 of the thrust bound of the double
+    build's (single-precision intermediates, epsilon 6e-8, through the fixed Newton
+    iterations), the same status (its tolerance is set for single precision,
+    OnboardSpec.float_kkt_rel), at every state of STATES, the cold start from (-640.5, 0, ...)
+    that once gave a non-finite miss (a normal matrix formed in float) among them."""
     folder, _, _ = built
-    proc = _demo(folder, "rvd_demo_f", (-640.5, 0, 0, 0, 0, 0), 1800.0)
-    assert _parse(proc.stdout)[0][2] > 0  # the double build: 3.3e-3 m/s^2 on z
-    for state, t_go in STATES[:6]:
-        u_d, _, _ = _parse(_demo(folder, "rvd_demo", state, t_go).stdout)
+    for state, t_go in [((-640.5, 0, 0, 0, 0, 0), 1800.0), *STATES]:
+        u_d, code_d, _ = _parse(_demo(folder, "rvd_demo", state, t_go).stdout)
         proc = _demo(folder, "rvd_demo_f", state, t_go)
         assert proc.returncode == 0, proc.stderr
         u_f, code_f, _ = _parse(proc.stdout)
-        assert code_f in (0, 1)
-        assert np.max(np.abs(u_f - u_d)) <= 1e-4 * SPEC.a_max, (state, u_f, u_d)
+        assert code_f == code_d, (state, t_go, code_f, code_d)
+        assert np.max(np.abs(u_f - u_d)) <= 1e-5 * SPEC.a_max, (state, u_f, u_d)
 
 
 def test_sanitized_demo_runs_clean_and_prints_the_same(built):

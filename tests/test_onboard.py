@@ -185,6 +185,25 @@ def test_generated_c_uses_only_libm(spec, tmp_path):
     assert not re.search(r"\b(malloc|calloc|realloc|free)\s*\(", source)
 
 
+def test_float_variant_differs_in_the_status_tolerance_only(spec, nominal):
+    """The Function the float build is generated from: the same outputs, evaluated in double,
+    but for status (a looser tolerance: 0 wherever the double one is 0, and 1 where the
+    residual exceeds even that)."""
+    f64, f32 = ob.guidance_function(spec), ob.guidance_function(spec, precision="float")
+    assert f32.name() == f64.name() and f32.name_in() == f64.name_in()
+    for x0 in (spec.x0, (-5000.0, 200.0, 1500.0, 2.0, 0.1, -1.0)):
+        for t_go in (spec.duration, 300.0):
+            a = f64(x0, t_go, spec.x_f, np.zeros(6))
+            b = f32(x0, t_go, spec.x_f, np.zeros(6))
+            for k in (0, 1, 2, 4):
+                assert np.array_equal(np.asarray(a[k]), np.asarray(b[k]))
+            assert int(b[3]) <= int(a[3])
+    unreachable = f32((-5000.0, 200.0, 1500.0, 2.0, 0.1, -1.0), 300.0, spec.x_f, np.zeros(6))
+    assert int(unreachable[3]) == 1  # its residual is metres, not rounding
+    with pytest.raises(InputError, match="precision"):
+        ob.guidance_function(spec, precision="half")
+
+
 # --------------------------------------------------------------------------------------------
 # The controls against an independent solution of the same convex problem
 # --------------------------------------------------------------------------------------------

@@ -141,8 +141,11 @@ class OnboardSpec:
     ``line_search_trials`` bisections over ``step_range`` (the start's along the energy
     multiplier over ``start_range``), curvature floor ``delta``; ``kkt_tol`` [m, S-scaled]:
     status 0 when :math:`\\|C v - b - \\varepsilon\\lambda\\|_\\infty` is at most this (1 um
-    of position, 1 nm/s of velocity by default); ``min_interval`` [s]: the interval weights
-    :math:`h` are floored at it where they divide.
+    of position, 1 nm/s of velocity by default); ``float_kkt_rel`` [1]: the single-precision
+    build's tolerance is ``kkt_tol + float_kkt_rel * || |C| |v| + |b| ||_inf`` instead (its
+    residual cannot fall below the rounding of ``C v - b``, which that size of its terms
+    bounds: :func:`guidance_function` with ``precision="float"``); ``min_interval`` [s]: the
+    interval weights :math:`h` are floored at it where they divide.
     ``position_tolerance_m`` / ``velocity_tolerance_m_s``: the problem's verification
     tolerances (what :func:`closed_loop` judges its miss by). ``problem``: the problem the spec
     came from (its target orbit gives :func:`closed_loop` the truth model), or None.
@@ -165,6 +168,7 @@ class OnboardSpec:
     start_range: tuple[float, float] = (1e-2, 1e4)
     delta: float = 0.0
     kkt_tol: float = 1e-6
+    float_kkt_rel: float = 1e-4
     min_interval: float = 1e-9
     position_tolerance_m: float = math.inf
     velocity_tolerance_m_s: float = math.inf
@@ -179,7 +183,7 @@ class OnboardSpec:
                                  f"got {value!r}")
 
         for name in ("a_max", "n", "duration", "sample_period", "beta", "eps", "kkt_tol",
-                     "min_interval"):
+                     "float_kkt_rel", "min_interval"):
             positive(name)
         for name in ("position_tolerance_m", "velocity_tolerance_m_s"):
             if not getattr(self, name) > 0:
@@ -302,37 +306,81 @@ def _spec_of(problem_or_spec) -> OnboardSpec:
 # --------------------------------------------------------------------------------------------
 
 
-def _cholesky_solve(M, r):
-    """``M^{-1} r`` for a small symmetric positive definite SX ``M`` (its lower triangle
-    read), by an unrolled Cholesky factorization and two triangular solves."""
-    n = M.shape[0]
-    L = [[None] * n for _ in range(n)]
-    for j in range(n):
-        d = M[j, j] - sum((L[j][k] ** 2 for k in range(j)), ca.SX(0))
-        L[j][j] = ca.sqrt(d)
-        for i in range(j + 1, n):
-            L[i][j] = (M[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))) / L[j][j]
+def _triangular_solves(R, r):
+    """``(R^T R)^{-1} r`` for an upper triangular SX ``R`` (a list of rows), by the two
+    triangular solves (forward with ``R^T``, back with ``R``)."""
+    n = len(R)
     y = [None] * n
     for i in range(n):
-        y[i] = (r[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))) / L[i][i]
+        y[i] = (r[i] - sum((R[k][i] * y[k] for k in range(i)), ca.SX(0))) / R[i][i]
     x = [None] * n
     for i in reversed(range(n)):
-        x[i] = (y[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))) / L[i][i]
+        x[i] = (y[i] - sum((R[i][k] * x[k] for k in range(i + 1, n)), ca.SX(0))) / R[i][i]
+    return x
+
+
+def _householder_r(A):
+    """The upper triangular factor ``R`` (a list of rows) of the QR factorization of the
+    SX matrix ``A`` (m x n, m >= n), by unrolled Householder reflections (``Q`` not formed)."""
+    m, n = A.shape
+    cols = [[A[i, j] for i in range(m)] for j in range(n)]
+    R = [[ca.SX(0)] * n for _ in range(n)]
+    for j in range(n):
+        a = cols[j][j:]
+        norm = ca.sqrt(sum((e * e for e in a), ca.SX(0)))
+        alpha = ca.if_else(a[0] >= 0, -norm, norm)  # the sign that avoids cancellation
+        v = [a[0] - alpha, *a[1:]]
+        vv = sum((e * e for e in v), ca.SX(0))  # = 2 norm (norm + |a0|) > 0: norm >= sqrt(eps)
+        R[j][j] = alpha
+        for k in range(j + 1, n):
+            c = cols[k][j:]
+            f = 2 * sum((vi * ci for vi, ci in zip(v, c, strict=True)), ca.SX(0)) / vv
+            c = [ci - f * vi for vi, ci in zip(v, c, strict=True)]
+            R[j][k] = c[0]
+            cols[k][j:] = c
+    return R
+
+
+def _regularized_solve(C, w, eps, r, blocks):
+    r""":math:`(C\,\mathrm{diag}(w)\,C^\top + \varepsilon I)^{-1} r` without forming the
+    matrix: the QR factorization of :math:`[\mathrm{diag}(\sqrt{w})\,C^\top;\ \sqrt
+    {\varepsilon} I]` gives its Cholesky factor :math:`R` (:math:`R^\top R` is the matrix),
+    then two triangular solves. The normal matrix itself cannot be formed in single precision:
+    its entries reach 1e6 where :math:`\varepsilon` = 1e-4, below float resolution, so the float
+    build's Cholesky met non-positive pivots; the stacked matrix keeps :math:`\sqrt
+    {\varepsilon}` against column norms of 1e3 (the square root of the condition number).
+    ``blocks``: ``[(rows of C, columns of C)]`` that decouple (in-plane and cross-track), each
+    factored on its own."""
+    x = [None] * C.shape[0]
+    sw = ca.sqrt(w)
+    for rows, cols in blocks:
+        Ct = C[rows, cols].T * ca.repmat(sw[cols], 1, len(rows))
+        A = ca.vertcat(Ct, math.sqrt(eps) * ca.SX.eye(len(rows)))
+        for i, xi in zip(rows, _triangular_solves(_householder_r(A), [r[i] for i in rows]),
+                         strict=True):
+            x[i] = xi
     return ca.vertcat(*x)
 
 
-def _weighted_gram(C, w, eps):
-    r""":math:`C\,\mathrm{diag}(w)\,C^\top + \varepsilon I` (symmetric: the lower triangle
-    only is formed, then mirrored)."""
-    m = C.shape[0]
-    Cw = C * ca.repmat(w.T, m, 1)
-    M = ca.SX.zeros(m, m)
-    for i in range(m):
-        for j in range(i + 1):
-            M[i, j] = ca.dot(Cw[i, :], C[j, :]) + (eps if i == j else 0)
-            if i != j:
-                M[j, i] = M[i, j]
-    return M
+def _blocks(sparsity: ca.Sparsity) -> list[tuple[list[int], list[int]]]:
+    """The decoupled ``(rows, columns)`` blocks of a matrix sparsity (connected components of
+    its row-column graph): for CW, the in-plane (x, z) and cross-track (y) motions."""
+    m, n = sparsity.shape
+    parent = list(range(m + n))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i, j in zip(*sparsity.get_triplet(), strict=True):
+        parent[root(i)] = root(m + j)
+    groups: dict[int, tuple[list[int], list[int]]] = {}
+    for k in range(m + n):
+        rows, cols = groups.setdefault(root(k), ([], []))
+        (rows if k < m else cols).append(k if k < m else k - m)
+    return [(rows, cols) for rows, cols in groups.values() if rows]
 
 
 class _Dual:
@@ -384,8 +432,9 @@ def _line_search(dphi, slope, t_min: float, t_max: float, trials: int):
     return ca.if_else(f_max >= 0, t_max, ca.if_else(t > 0, t, 0))  # a nan step: none
 
 
-def _pieces(spec: OnboardSpec, name: str):
-    """The SX Functions of the solver: grid data, start, one Newton iteration, result."""
+def _pieces(spec: OnboardSpec, name: str, precision: str = "double"):
+    """The SX Functions of the solver: grid data, start, one Newton iteration, result
+    (``precision``: the arithmetic the status tolerance is set for)."""
     N, n = spec.intervals, spec.n
     nv = 3 * N
     S = ca.DM(spec.terminal_weights)
@@ -436,7 +485,8 @@ def _pieces(spec: OnboardSpec, name: str):
 
     # --- start: the better of the warm start and the best multiple of the energy multiplier -
     lam_ws = ca.SX.sym("lam_ws", 6)
-    lam_energy = -_cholesky_solve(_weighted_gram(Cs, hinv / spec.beta, spec.eps), bs)
+    blocks = _blocks(C.sparsity())
+    lam_energy = -_regularized_solve(Cs, hinv / spec.beta, spec.eps, bs, blocks)
     ray = directional(ca.SX.zeros(6), lam_energy, ca.SX.zeros(nv))
     scale = _line_search(ray, ray(0), *spec.start_range, spec.line_search_trials)
     lam_ray = scale * lam_energy
@@ -452,7 +502,7 @@ def _pieces(spec: OnboardSpec, name: str):
     v = dual.controls(g)
     ascent = Cs @ v - bs - spec.eps * lam
     curvature = (dual.free(g) + spec.delta) * hinv / spec.beta
-    step = _cholesky_solve(_weighted_gram(Cs, curvature, spec.eps), ascent)
+    step = _regularized_solve(Cs, curvature, spec.eps, ascent, blocks)
     t = _line_search(directional(lam, step, g), ca.dot(ascent, step), *spec.step_range,
                      spec.line_search_trials)
     newton = ca.Function(f"{name}_newton", [lam, Cs, bs, hw, hinv], [lam + t * step],
@@ -467,7 +517,10 @@ def _pieces(spec: OnboardSpec, name: str):
     apply = ca.logic_and(ok, finite)
     U = ca.if_else(apply, spec.a_max * ca.reshape(v, 3, N), ca.SX.zeros(3, N))
     miss = ca.if_else(ok, (Cs @ v - bs) / S, x0s - x_fs)
-    status = ca.if_else(ok, ca.if_else(ca.logic_and(residual <= spec.kkt_tol, finite), 0, 1), 2)
+    # float: the rounding of C v - b, bounded by the sizes of its terms (|C| |v| + |b|)
+    magnitude = ca.norm_inf(ca.fabs(Cs) @ ca.fabs(v) + ca.fabs(bs))
+    tol = spec.kkt_tol + (spec.float_kkt_rel * magnitude if precision == "float" else 0)
+    status = ca.if_else(ok, ca.if_else(ca.logic_and(residual <= tol, finite), 0, 1), 2)
     lam_out = ca.if_else(apply, lam, ca.SX.zeros(6))
     result = ca.Function(f"{name}_result", [lam, Cs, bs, hw, hinv, ok, x0s, x_fs],
                          [U[:, 0], U, lam_out, status, miss, residual],
@@ -477,9 +530,9 @@ def _pieces(spec: OnboardSpec, name: str):
 
 
 @functools.lru_cache(maxsize=16)
-def _build(spec: OnboardSpec, with_kkt: bool) -> ca.Function:
+def _build(spec: OnboardSpec, with_kkt: bool, precision: str) -> ca.Function:
     name = guidance_name(spec.name)
-    grid, start, newton, result = _pieces(spec, name)
+    grid, start, newton, result = _pieces(spec, name, precision)
     K = spec.iterations
     x0 = ca.MX.sym("x0", 6)
     t_go = ca.MX.sym("t_go")
@@ -500,8 +553,8 @@ def _build(spec: OnboardSpec, with_kkt: bool) -> ca.Function:
     return ca.Function(name, [x0, t_go, x_f, lam_ws], outs, names_in, names_out)
 
 
-def guidance_function(problem_or_spec: Problem | OnboardSpec, *,
-                      with_kkt: bool = False) -> ca.Function:
+def guidance_function(problem_or_spec: Problem | OnboardSpec, *, with_kkt: bool = False,
+                      precision: str = "double") -> ca.Function:
     """The onboard guidance solver of a problem (or spec) as one ``casadi.Function``.
 
     Name ``rvd_guidance_<problem name as a C identifier>`` (:func:`guidance_name`); inputs
@@ -516,8 +569,14 @@ def guidance_function(problem_or_spec: Problem | OnboardSpec, *,
     ``with_kkt=True`` (diagnostics, not for export): a sixth output ``kkt``, the KKT residual
     :math:`\\|C v - b - \\varepsilon\\lambda\\|_\\infty` that ``status`` compares with
     ``spec.kkt_tol``; the Function is then named ``..._kkt``.
+
+    ``precision="float"``: the Function the single-precision C build is generated from, the
+    same but for the status tolerance (``kkt_tol + float_kkt_rel * || |C| |v| + |b| ||_inf``,
+    see :class:`OnboardSpec`); same name and interface.
     """
-    return _build(_spec_of(problem_or_spec), bool(with_kkt))
+    if precision not in ("double", "float"):
+        raise InputError(f"precision must be 'double' or 'float', got {precision!r}")
+    return _build(_spec_of(problem_or_spec), bool(with_kkt), precision)
 
 
 def guidance_info(problem_or_spec: Problem | OnboardSpec):

@@ -170,6 +170,9 @@ class _Doc:
     timing_program: str | None = None
     #: ``(sections, facts) -> sections``: the README's sections, changed or added to
     readme: Callable[[dict, dict], dict] | None = None
+    #: the Function the float build is generated from (same name and interface; e.g. a
+    #: tolerance set for single precision), or None: the double build's source, in float
+    float_function: ca.Function | None = None
 
 
 @dataclass(frozen=True)
@@ -531,25 +534,29 @@ def _write_package(f: ca.Function, doc: _Doc, ios, folder: Path, precision) -> d
     work_bytes = {p: 8 * (work["arg"] + work["res"]) + 8 * work["iw"] + real[p] * work["w"]
                   for p in precision}
     demo = doc.demo(name, ios) if doc.demo is not None else _demo_source(name, doc, ios)
+    body = f"{name}.c" if doc.float_function is None else f"{name}_float.c"
     texts = {
         f"{api}.h": _wrapper_header(name, doc, ios, work, externals),
         f"{api}.c": _wrapper_source(name, ios, work),
         "rvd_demo.c": demo,
-        "Makefile": _makefile(name, precision),
+        "Makefile": _makefile(name, precision, body),
     }
     if "float" in precision:
-        texts[f"{name}_f.c"] = _float_source(name)
+        if body != f"{name}.c":
+            texts[body] = _float_body(doc.float_function, folder, doc.options, header)
+        texts[f"{name}_f.c"] = _float_source(name, body)
     for file_name, text in texts.items():
         (folder / file_name).write_text(text, encoding="utf-8")
     sections, timing = {}, {}
     if doc.timing_program is not None:
         sections, timing = _measure(folder, name, precision, doc.timing_program)
     files = sorted([f"{name}.c", f"{name}.h", *texts, "README.md", MARKER])
+    facts_float_body = body if body in texts else None
     facts = {"name": name, "api": api, "work": work, "work_bytes": work_bytes,
              "static_bytes": static_bytes, "precision": precision,
              "options": {**CODEGEN_OPTIONS, **doc.options},
              "source_bytes": len(source.encode()), "files": files, "sections": sections,
-             "timing": timing}
+             "timing": timing, "float_body": facts_float_body}
     (folder / "README.md").write_text(_readme(doc, ios, facts), encoding="utf-8")
     marker = {"written_by": "rvd codegen", "function": name, **doc.marker,
               "rvd": _rvd_version(), "casadi": ca.__version__, "precision": list(precision),
@@ -891,19 +898,38 @@ def _wrapper_source(name: str, ios, work) -> str:
     return "\n".join(lines)
 
 
-def _float_source(name: str) -> str:
+def _float_body(f: ca.Function, folder: Path, options, header: str) -> str:
+    """The C of ``f`` (the float build's own Function) for ``<name>_float.c``: generated
+    beside the double build's, it must declare exactly what ``<name>.h`` declares."""
+    scratch = folder / ".float"
+    scratch.mkdir()
+    try:
+        source, float_header = _generate(f, scratch, options)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    if float_header != header:  # pragma: no cover - a caller bug: another interface
+        raise RuntimeError(f"the float build's Function {f.name()!r} has another interface")
+    return source
+
+
+def _float_source(name: str, body: str | None = None) -> str:
     api = _api(name)
+    body = body or f"{name}.c"
+    own = ("" if body == f"{name}.c" else
+           f" * It compiles {body}, generated from the float build's own Function (the same\n"
+           " * but for what README.md says), not {name}.c.\n")
     return "\n".join([
         f"/* {name}_f.c: the float build of {name}.c (rvd codegen): casadi_real is float and",
         f" * every external symbol carries the suffix _f ({name}_f, {name}_f_work, ...; CasADi's",
         f" * internal helpers the prefix {name}_f_), so that a program can link both builds.",
         " * Literals and <math.h> calls stay double (C's usual conversions): an operation with",
-        " * one of them is evaluated in double and rounded to float. */",
+        " * one of them is evaluated in double and rounded to float."
+        + ("\n" + own.rstrip("\n") if own else "") + " */",
         "#define RVD_FLOAT 1",
         "#define CASADI_CODEGEN_PREFIX",
         f"#define CODEGEN_PREFIX {name}_f_",
         f'#include "{api}.h"',
-        f'#include "{name}.c"',
+        f'#include "{body}"',
         "",
     ])
 
@@ -1021,8 +1047,9 @@ def _demo_source(name: str, doc: _Doc, ios) -> str:
 # -- Makefile ---------------------------------------------------------------------------------
 
 
-def _makefile(name: str, precision) -> str:
+def _makefile(name: str, precision, body: str | None = None) -> str:
     api = _api(name)
+    body = body or f"{name}.c"
     goals = []
     if "double" in precision:
         goals += [f"lib{name}.a", "rvd_demo"]
@@ -1056,7 +1083,7 @@ def _makefile(name: str, precision) -> str:
     ]
     if "float" in precision:
         rules += [
-            f"{name}_f.o: {name}_f.c {name}.c {name}.h {api}.h",
+            f"{name}_f.o: {name}_f.c {body} {name}.h {api}.h",
             f"\t$(CC) $(STRICT) $(CFLAGS) -c {name}_f.c -o {name}_f.o",
             f"{api}_f.o: {api}.c {api}.h {name}.h",
             f"\t$(CC) $(STRICT) $(CFLAGS) -DRVD_FLOAT -c {api}.c -o {api}_f.o",
@@ -1230,6 +1257,11 @@ def _readme_sections(doc: _Doc, ios, facts) -> dict[str, str]:
               "float": f"`lib{name}_f.a` and `rvd_demo_f` (float)"}
     float_row = (f"| `{name}_f.c` | the float build of `{name}.c` (symbols with the suffix "
                  "`_f`) |\n" if "float" in precision else "")
+    if facts.get("float_body"):
+        float_row = (f"| `{name}_f.c` | the float build (symbols with the suffix `_f`): "
+                     f"compiles `{facts['float_body']}` |\n"
+                     f"| `{facts['float_body']}` | the C of the float build's own Function "
+                     "(see Solver) |\n")
     numbers = sum(io.numel for io in ins)
     example = " ".join(["0"] * min(numbers, 6)) + (" ..." if numbers > 6 else "")
     code_size = (f"Code size on the exporting machine (`cc {' '.join(MEASURE_FLAGS)}`): "
@@ -1441,6 +1473,7 @@ def export_guidance(problem_path_or_problem, out_dir: str | os.PathLike, *,
         timing_program=_guidance_timing(name, facts) if measure else None,
         readme=lambda sections, export_facts: _guidance_readme(sections,
                                                                {**export_facts, **facts}),
+        float_function=_dense(onboard.guidance_function(spec, precision="float")),
     )
     return _export(_dense(f), None, doc, target, state, out_dir, precision)
 
@@ -1782,8 +1815,7 @@ and no call gives a `u0`, `lam` or `miss` that is not finite.
 {chr(10).join(rows)}
 
 The worst time includes whatever else the machine did meanwhile. `converged` counts the
-calls with status 0: the KKT tolerance ({spec.kkt_tol:g}) can be finer than single precision
-resolves, so the float build may end every call with `max_iter`.{warning}
+calls with status 0.{warning}
 
 {constant}"""
 
@@ -1842,7 +1874,12 @@ starts from the better of the warm start `lam_ws` and the minimum-energy multipl
 |---|---|---|
 {statuses}
 
-(status 0 when the KKT residual is at most {spec.kkt_tol:g}, in terminal-weighted metres.)
+(status 0 when the KKT residual is at most {spec.kkt_tol:g}, in terminal-weighted metres;
+in the float build at most {spec.kkt_tol:g} + {spec.float_kkt_rel:g} max(|C| |v| + |b|), the
+size of the terms of the residual `C v - b` (`b` the weighted terminal offset
+`S (x_f - Phi x0)`), which bounds its rounding in single precision. `{name}_float.c`, the
+float build's source, is generated from the same solver with that tolerance, and differs from
+the double build's in it only.)
 The mathematics: the docstring of `rvd.approach.onboard`."""
     for key in ("Files", "Inputs", "Outputs"):
         out[key] = s[key]
