@@ -56,11 +56,12 @@ import subprocess
 import tempfile
 import textwrap
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from rvd import outputs
 from rvd.errors import InputError
@@ -173,6 +174,10 @@ class _Doc:
     #: the Function the float build is generated from (same name and interface; e.g. a
     #: tolerance set for single precision), or None: the double build's source, in float
     float_function: ca.Function | None = None
+    #: the generic demo's inputs when its command line has no numbers (input name ->
+    #: column-major values; zeros for the others), and what they are, for its usage text
+    demo_defaults: Mapping[str, Sequence[float]] = field(default_factory=dict)
+    demo_defaults_what: str = "every input is zero"
 
 
 @dataclass(frozen=True)
@@ -946,7 +951,7 @@ def _demo_source(name: str, doc: _Doc, ios) -> str:
              f"Evaluates {name} once and prints every output, one line each:",
              "  NAME [UNIT] = numbers (%.17g, column-major)",
              f"Give all {total} input numbers, inputs in this order, each column-major,",
-             "or none: with no numbers every input is zero.",
+             f"or none: with no numbers {doc.demo_defaults_what}.",
              "Inputs:"]
     for io in ins:
         usage.append(f"  {io.name:<20} {io.rows} x {io.cols}  [{io.unit or 'unit not given'}]")
@@ -956,7 +961,9 @@ def _demo_source(name: str, doc: _Doc, ios) -> str:
     arrays, args, reads = [], [], []
     for io in ins:
         if io.numel:
-            arrays.append(f"  casadi_real {io.param}[{io.numel}] = {{0}};")
+            values = doc.demo_defaults.get(io.name)
+            init = "{0}" if values is None else _c_doubles(np.ravel(values, order="F"))
+            arrays.append(f"  casadi_real {io.param}[{io.numel}] = {init};")
             args.append(io.param)
             reads.append(f"    {{ {io.param}, {io.numel} }},")
         else:
@@ -1478,6 +1485,87 @@ def export_guidance(problem_path_or_problem, out_dir: str | os.PathLike, *,
     return _export(_dense(f), None, doc, target, state, out_dir, precision)
 
 
+def export_docking(scenario_path_or_scenario, out_dir: str | os.PathLike, *,
+                   precision: tuple[str, ...] | list[str] = PRECISIONS) -> ExportResult:
+    """Write the flight-code package of the docking guidance law of a scenario
+    (``rvd codegen models/scenarios/NAME.toml --out DIR``).
+
+    The Function is :func:`rvd.docking.guidance.command_function` for the scenario's gravity
+    field, thruster count and gates: ``rvd_docking_command(x, carry, p, p_loop) -> (on_time,
+    n_body2, carry_f, diag)``, one control period of measurement (Henderson (5.13), (5.19),
+    (5.22), (6.3)-(6.7)), translation and attitude commands ((5.15), (5.21), (6.8), (6.13)),
+    allocation over the thruster layout and minimum-impulse-bit carry: the same law ``rvd
+    simulate`` flies. Every input and output is documented block by block with units (``x``:
+    the 6-DOF state of :func:`rvd.dynamics.sixdof.sixdof_model`; ``p`` its parameters;
+    ``p_loop``: :func:`rvd.docking.guidance.loop_blocks`; ``diag``:
+    :data:`rvd.docking.guidance.DIAG_BLOCKS`). The demo evaluates it at the scenario's
+    initial state with the scenario's parameters compiled in (or at the numbers given on its
+    command line) and prints every output.
+
+    Raises :class:`InputError` (nothing written) for a bad ``out_dir`` or ``precision`` or a
+    scenario file that does not load.
+    """
+    from rvd.docking import guidance
+    from rvd.docking import simulate as sim
+    from rvd.docking.scenario import Scenario, load_scenario
+    from rvd.dynamics import atmosphere
+
+    precision = _precisions(precision)
+    target, state = _check_out_dir(out_dir)
+    if isinstance(scenario_path_or_scenario, Scenario):
+        scenario, where = scenario_path_or_scenario, scenario_path_or_scenario.source
+    else:
+        where = os.fspath(scenario_path_or_scenario)
+        scenario = load_scenario(where)
+    outputs.check_interrupt()
+    field_ = sim._field(scenario.orbit.gravity)
+    table = atmosphere.default_table()
+    model = sim._model(scenario.orbit.gravity)
+    K, G = len(scenario.chaser.vehicle.thrusters), len(scenario.guidance.gates)
+    f = guidance.command_function(field_, table, K, G)
+    x0 = sim.initial_state(scenario, field_, model)
+    p = sim.model_parameters(scenario, model)
+    p_loop = sim.loop_parameters(scenario, x0, model)
+    loop = guidance.loop_blocks(K, G)
+    from rvd.model import units_text
+
+    units = {("in", "x"): model.units_text("x"), ("in", "carry"): "s",
+             ("in", "p"): model.units_text("p"), ("in", "p_loop"): units_text(loop),
+             ("out", "on_time"): "s", ("out", "n_body2"): "N m", ("out", "carry_f"): "s",
+             ("out", "diag"): units_text(guidance.DIAG_BLOCKS)}
+    notes = {
+        ("in", "x"): "the navigation state: both vehicles relative to the geodesic LVLH "
+                     "frame, their attitudes and rates, the geodesic point's ECI state and "
+                     "the Greenwich angle (rvd.dynamics.sixdof)",
+        ("in", "carry"): f"on-time owed to each of the {K} thrusters (the previous period's "
+                         "carry_f; zeros at the start)",
+        ("in", "p"): "masses, inertias, drag areas and centres of pressure of the two vehicles",
+        ("in", "p_loop"): "guidance gains and limits, port geometry, thruster layout and "
+                          "allocation table, the target's attitude mode",
+        ("out", "on_time"): "on-time of each thruster from the start of the period",
+        ("out", "n_body2"): "the target's attitude-hold torque (simulation only)",
+        ("out", "carry_f"): "feed back as carry at the next period",
+        ("out", "diag"): "measurements and commands of this period",
+    }
+    doc = _Doc(
+        description=f"docking guidance law of scenario {scenario.name}: measure, command, "
+                    f"allocate over {K} thrusters, one {1 / scenario.guidance.control_rate_hz:g}"
+                    f" s control period",
+        source="henderson_1992_nasa_cr185676 Eqs. (5.13)-(5.23), (6.3)-(6.13) (rvd.dynamics."
+               "docking); the limiters, gates and allocation of rvd.docking.guidance",
+        command=f"rvd codegen {where}",
+        units=units, notes=notes,
+        blocks={("in", "x"): _block_rows(model.states), ("in", "p"): _block_rows(model.parameters),
+                ("in", "p_loop"): _block_rows(loop),
+                ("out", "diag"): _block_rows(guidance.DIAG_BLOCKS)},
+        marker={"kind": "docking", "scenario": scenario.name, "scenario_file": where},
+        demo_defaults={"x": x0, "p": p, "p_loop": p_loop},
+        demo_defaults_what=f"the initial state and parameters of scenario {scenario.name} "
+                           "(carry zero)",
+    )
+    return _export(_dense(f), None, doc, target, state, out_dir, precision)
+
+
 def _problem_of(problem_path_or_problem):
     """``(problem, where)``: the Problem and the name of its file (as given)."""
     from rvd.approach.problem import Problem
@@ -1505,19 +1593,21 @@ def _check_guidance_interface(f: ca.Function, info) -> None:
                            "status,miss[6])")
 
 
+def _block_rows(items) -> tuple:
+    """``(start, stop, name, unit, description)`` rows of model blocks, in order."""
+    out, start = [], 0
+    for b in items:
+        out.append((start, start + b.size, b.name, b.unit, b.description))
+        start += b.size
+    return tuple(out)
+
+
 def _guidance_blocks() -> dict[tuple[str, str], tuple]:
     from rvd.dynamics.relative_motion import CONTROL_BLOCKS, RELATIVE_STATE_BLOCKS
 
-    def blocks(items):
-        out, start = [], 0
-        for b in items:
-            out.append((start, start + b.size, b.name, b.unit, b.description))
-            start += b.size
-        return tuple(out)
-
-    state = blocks(RELATIVE_STATE_BLOCKS)
+    state = _block_rows(RELATIVE_STATE_BLOCKS)
     return {("in", "x0"): state, ("in", "x_f"): state, ("out", "miss"): state,
-            ("out", "u0"): blocks(CONTROL_BLOCKS)}
+            ("out", "u0"): _block_rows(CONTROL_BLOCKS)}
 
 
 def _c_double(value: float) -> str:

@@ -6,7 +6,11 @@ a Makefile for static libraries (double and float) and a demo program, a README.
 (:func:`rvd.codegen.export.export_guidance`: the shrinking-horizon MPC of
 :mod:`rvd.approach.onboard`, with a demo ``rvd_demo X Y Z VX VY VZ [T_GO]`` that prints the
 control to apply now and the solver status, as ``rvd guidance FILE.toml --state ...`` does);
-a problem that solver cannot represent is refused (exit 2). ``--function NAME`` exports one
+a problem that solver cannot represent is refused (exit 2). ``FILE.toml`` a docking scenario
+(``models/scenarios/*.toml``, with a ``[chaser]`` table) exports its guidance law
+(:func:`rvd.codegen.export.export_docking`: ``rvd_docking_command``, one control period of
+measurement, commands and thruster allocation, the law ``rvd simulate`` flies; the demo
+evaluates it at the scenario's initial state). ``--function NAME`` exports one
 registered model Function (:func:`rvd.codegen.export.export_function`). Exactly one of the
 two is given (exit 2 otherwise).
 
@@ -26,7 +30,8 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("file", metavar="FILE.toml", nargs="?", default=None,
                       help="an approach problem (ocp/*.toml): export its onboard guidance "
-                           "solver")
+                           "solver; or a docking scenario (models/scenarios/*.toml): export "
+                           "its guidance law")
     what.add_argument("--function", metavar="NAME",
                       help="the registered Function to export (`rvd functions` lists them), "
                            "e.g. rvd_gravity_j2_px")
@@ -34,17 +39,28 @@ def _arguments(p: argparse.ArgumentParser) -> None:
                    help="the folder to write (missing, empty, or an earlier rvd export)")
 
 
+def _is_docking_scenario(path: str) -> bool:
+    """A docking scenario (a ``[chaser]`` table, models/scenarios/) rather than an approach
+    problem; the file's own errors (missing, not TOML) are raised here, exit 2."""
+    from rvd.config import read_problem_data
+
+    return isinstance(read_problem_data(path, kind="input file").get("chaser"), dict)
+
+
 @command("codegen", "Export C for flight software (C99, no heap, double and float builds, "
-         "header, Makefile, demo, README): the onboard guidance solver of FILE.toml, or one "
+         "header, Makefile, demo, README): the onboard guidance solver of FILE.toml (ocp/), the "
+         "docking guidance law of FILE.toml (models/scenarios/), or one "
          "model Function (--function NAME); exit 2 on bad input.", _arguments)
 def run(args: argparse.Namespace) -> int:
     from rvd import outputs
-    from rvd.codegen.export import STATIC_MEMORY_BUDGET, export_function, export_guidance
+    from rvd.codegen import export
 
-    if args.file is not None:
-        result = export_guidance(args.file, args.out)
+    if args.file is not None and _is_docking_scenario(args.file):
+        result = export.export_docking(args.file, args.out)
+    elif args.file is not None:
+        result = export.export_guidance(args.file, args.out)
     else:
-        result = export_function(args.function, args.out)
+        result = export.export_function(args.function, args.out)
     work = result.work
     lines = [
         f"{result.name}: wrote {result.out_dir} ({len(result.files)} files, "
@@ -60,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
             f"{result.sections[p]['text']} B {p}" for p in result.precision)
             + "; static memory " + ", ".join(
             f"{result.static_memory_bytes(p)} B {p}" for p in result.precision)
-            + f" (budget {STATIC_MEMORY_BUDGET} B)")
+            + f" (budget {export.STATIC_MEMORY_BUDGET} B)")
     for p, t in result.timing.items():
         lines.append(f"  closed loop here ({p}): median {t['median_ns'] / 1e3:.1f} us, worst "
                      f"{t['max_ns'] / 1e3:.1f} us per call; final miss "

@@ -224,6 +224,17 @@ def period_function(field, atmosphere_table, n_thrusters: int, n_gates: int,
     return _functions(field, atmosphere_table, n_thrusters, n_gates, n_sub, "period")
 
 
+def command_function(field, atmosphere_table, n_thrusters: int,
+                     n_gates: int) -> ca.Function:
+    """``rvd_docking_command(x, carry, p, p_loop) -> (on_time, n_body2, carry_f, diag)``: the
+    guidance law of one control period alone (steps 1-4 of the module text: measure, command,
+    allocate), one SX Function: what flight software runs each period, and what ``rvd codegen
+    SCENARIO.toml`` exports. ``on_time`` [s] per thruster from the start of the period;
+    ``n_body2`` [N m] the target's own hold torque (the simulation's, not flight code's);
+    ``carry_f`` [s] the on-time owed to the next period; ``diag``: :data:`DIAG_BLOCKS`."""
+    return _pieces(field, atmosphere_table, n_thrusters, n_gates)[0]
+
+
 def period_trace_function(field, atmosphere_table, n_thrusters: int, n_gates: int,
                           n_sub: int) -> ca.Function:
     """``rvd_docking_period_trace``: the states after each step of one period (columns),
