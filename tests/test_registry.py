@@ -50,6 +50,11 @@ def expected_names():
         "translation_command", "desired_attitude", "attitude_control", "eigen_axis_angle",
         "commanded_body_rate", "rate_command", "feedforward_body_rate",
         "relative_angular_velocity")]
+    # flat-Earth aircraft and strapdown INS (Lovren & Pieper 1997)
+    names += ["rvd_aircraft_xdot", "rvd_aircraft_terms", "rvd_aircraft_force_equations",
+              "rvd_aircraft_omegadot", "rvd_sins_nav_xdot", "rvd_sins_C_wind_from_body",
+              "rvd_sins_gravity_wind", "rvd_sins_gyro_error", "rvd_sins_accel_error",
+              "rvd_sins_linear_model"]
     return names
 
 
