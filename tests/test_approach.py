@@ -15,7 +15,7 @@ from rvd.dynamics import relative_motion as rm
 from rvd.orbit import mean_motion
 
 ROOT = Path(__file__).resolve().parent.parent
-SHIPPED = sorted((ROOT / "ocp").glob("*.toml"))
+SHIPPED = sorted(p for p in (ROOT / "ocp").glob("*.toml") if not p.name.startswith("rocket_"))
 
 
 def replace(problem, **horizon):

@@ -35,7 +35,7 @@ from rvd.errors import InputError
 
 CHASER = vehicles_dir() / "chaser.toml"
 TARGET = vehicles_dir() / "target.toml"
-SCENARIOS = sorted(scenarios_dir().glob("*.toml"))
+SCENARIOS = sorted(p for p in scenarios_dir().glob("*.toml") if not p.name.startswith("rocket_"))
 #: B @ T reproduces a unit wrench to round-off: entries of B are ~1e2..1e3, duties ~1e-3.
 EXACT = 1e-9
 

@@ -17,7 +17,7 @@ from rvd.config import load_problem, parse_problem
 from rvd.errors import InputError
 
 ROOT = Path(__file__).resolve().parent.parent
-SHIPPED = sorted((ROOT / "ocp").glob("*.toml"))
+SHIPPED = sorted(p for p in (ROOT / "ocp").glob("*.toml") if not p.name.startswith("rocket_"))
 
 
 def replace(problem, **changes):

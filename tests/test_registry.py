@@ -55,6 +55,14 @@ def expected_names():
               "rvd_aircraft_omegadot", "rvd_sins_nav_xdot", "rvd_sins_C_wind_from_body",
               "rvd_sins_gravity_wind", "rvd_sins_gyro_error", "rvd_sins_accel_error",
               "rvd_sins_linear_model"]
+    # the rigid variable-mass rocket (Cornelisse ch. 4)
+    for m, invariant in (("rigid", "orthogonality_residual"), ("rigid_quat", "quat_norm_error"),
+                         ("rigid_uniform", "orthogonality_residual")):
+        names += [f"rvd_rocket_{m}_xdot", f"rvd_rocket_{m}_{invariant}"]
+    names += ["rvd_rocket_ascent_flat_xdot", "rvd_rocket_C_ecef_from_eci",
+              "rvd_rocket_C_ned_from_ecef", "rvd_rocket_C_body_from_ned",
+              "rvd_rocket_euler_angles", "rvd_rocket_euler_rates", "rvd_rocket_horizon_rate",
+              "rvd_rocket_orthogonality_error", "rvd_rocket_latitude_longitude"]
     return names
 
 

@@ -26,7 +26,7 @@ from rvd.dynamics import atmosphere, sixdof
 from rvd.gravity import load_field
 from rvd.model import block_slices
 
-SCENARIOS = sorted(scenarios_dir().glob("*.toml"))
+SCENARIOS = sorted(p for p in scenarios_dir().glob("*.toml") if not p.name.startswith("rocket_"))
 STEMS = [p.stem for p in SCENARIOS]
 ROTATING = scenarios_dir() / "rotating_target.toml"
 LVLH = scenarios_dir() / "lvlh_hold.toml"

@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 VBAR = ROOT / "ocp" / "vbar_approach.toml"
 FLYAROUND = ROOT / "ocp" / "flyaround_keepout.toml"
 OUT_OF_PLANE = ROOT / "ocp" / "out_of_plane_correction.toml"
-SHIPPED = sorted((ROOT / "ocp").glob("*.toml"))
+SHIPPED = sorted(p for p in (ROOT / "ocp").glob("*.toml") if not p.name.startswith("rocket_"))
 
 
 def vbar_data() -> dict:

@@ -4,7 +4,12 @@ Exit 0 when the chaser docks inside the capture envelope; 3 when it misses (cont
 the envelope, or beyond the thruster authority) or times out: the JSON and the figure are
 still written then (they are the complete record of a run whose status says what happened),
 and the reason is printed on stderr even with ``--quiet``. Bad input (a scenario or vehicle
-file, an argument) is exit 2 with one line naming the key."""
+file, an argument) is exit 2 with one line naming the key.
+
+A file with a top-level ``[rocket]`` table is a rocket scenario (``models/scenarios/rocket_*.toml``,
+:mod:`rvd.rocket.scenario`) and is flown by :func:`rvd.rocket.cli.simulate_command` instead
+(exit 0 on every normal end: burnout, apogee, impact, time limit; 3 on an integration failure;
+``--engine`` and ``--force`` do not apply to it)."""
 
 from __future__ import annotations
 
@@ -38,7 +43,10 @@ def run_simulate(args: argparse.Namespace) -> int:
     from rvd.docking.scenario import load_scenario
     from rvd.docking.simulate import simulate
     from rvd.errors import SolveError
+    from rvd.rocket.cli import is_rocket_file, simulate_command
 
+    if is_rocket_file(args.file):  # a top-level [rocket] table: rvd.rocket.scenario
+        return simulate_command(args)
     # the scenario first (it is quick): the vehicle files it names are inputs an output must
     # not replace, as much as the scenario itself
     scenario = load_scenario(args.file)

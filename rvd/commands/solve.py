@@ -2,7 +2,10 @@
 
 ``--json`` and ``--plot`` are written all or none (nothing on a failed solve or an
 interrupt; existing files stay untouched), refused up front when they name an input, each
-other, a folder or an unwritable place; ``--json -`` prints the JSON on stdout."""
+other, a folder or an unwritable place; ``--json -`` prints the JSON on stdout.
+
+A file with a top-level ``[rocket]`` table is a rocket ascent problem (``ocp/rocket_*.toml``,
+:mod:`rvd.rocket.ascent`), solved by :func:`rvd.rocket.cli.solve_command` instead."""
 
 from __future__ import annotations
 
@@ -45,7 +48,10 @@ def run_solve(args: argparse.Namespace) -> int:
     from rvd.approach.summary import summary_table, warning_lines
     from rvd.config import load_problem
     from rvd.errors import SolveError
+    from rvd.rocket.cli import is_rocket_file, solve_command
 
+    if is_rocket_file(args.file):  # a top-level [rocket] table: rvd.rocket.ascent
+        return solve_command(args)
     out = outputs.OutputSet({"--json": args.json, "--plot": args.plot},
                             inputs={"FILE.toml": args.file, "--warm-start": args.warm_start},
                             figures={"--plot"}, stdout={"--json"})

@@ -393,9 +393,12 @@ def vehicles_dir() -> Path:
 
 
 def vehicle_names() -> list[str]:
-    """The bare names of the shipped vehicles (``models_dir()/vehicles/*.toml``)."""
+    """The bare names of the shipped spacecraft (``models_dir()/vehicles/*.toml``; the rockets
+    of :mod:`rvd.rocket`, ``rocket_*.toml``, are not docking vehicles)."""
     folder = vehicles_dir()
-    return sorted(p.stem for p in folder.glob("*.toml")) if folder.is_dir() else []
+    if not folder.is_dir():
+        return []
+    return sorted(p.stem for p in folder.glob("*.toml") if not p.stem.startswith("rocket_"))
 
 
 def resolve_vehicle_path(value: str | Path, relative_to: Path | None = None
