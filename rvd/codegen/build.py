@@ -33,9 +33,10 @@ __all__ = ["DEFAULT_FLAGS", "c_source", "cache_dir", "compiled", "compiler", "la
 DEFAULT_FLAGS = ("-O1", "-fPIC", "-shared")
 
 _LOADED: dict[str, ca.Function] = {}
-#: id(f) -> (f, its compiled twin): a Function asked for again (the cached period Function of
-#: a structure) is not generated again just to hash its source (~0.1 s for the large ones)
-_BY_FUNCTION: dict[int, tuple[ca.Function, ca.Function]] = {}
+#: (id(f), flags) -> (f, its compiled twin): a Function asked for again with the same flags (the
+#: cached period Function of a structure) is not generated again just to hash its source (~0.1 s
+#: for the large ones)
+_BY_FUNCTION: dict[tuple[int, tuple[str, ...]], tuple[ca.Function, ca.Function]] = {}
 _FAILURE: list[str] = [""]
 
 
@@ -76,7 +77,7 @@ def compiled(f: ca.Function, flags: tuple[str, ...] = DEFAULT_FLAGS,
     Interrupts (SIGINT/SIGTERM) are honoured while the compiler runs: it is killed and the
     interrupt raised."""
     _FAILURE[0] = ""
-    known = _BY_FUNCTION.get(id(f))
+    known = _BY_FUNCTION.get((id(f), tuple(flags)))
     if known is not None and known[0] is f:
         return known[1]
     cc = compiler()
@@ -98,7 +99,7 @@ def compiled(f: ca.Function, flags: tuple[str, ...] = DEFAULT_FLAGS,
         _FAILURE[0] = f"compiling {f.name()} failed: {str(exc).strip().splitlines()[0][:300]}"
         return None
     _LOADED[key] = loaded
-    _BY_FUNCTION[id(f)] = (f, loaded)
+    _BY_FUNCTION[(id(f), tuple(flags))] = (f, loaded)
     return loaded
 
 

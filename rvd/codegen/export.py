@@ -1268,7 +1268,7 @@ def _readme_sections(doc: _Doc, ios, facts) -> dict[str, str]:
         float_row = (f"| `{name}_f.c` | the float build (symbols with the suffix `_f`): "
                      f"compiles `{facts['float_body']}` |\n"
                      f"| `{facts['float_body']}` | the C of the float build's own Function "
-                     "(see Solver) |\n")
+                     "(see The guidance solver) |\n")
     numbers = sum(io.numel for io in ins)
     example = " ".join(["0"] * min(numbers, 6)) + (" ..." if numbers > 6 else "")
     code_size = (f"Code size on the exporting machine (`cc {' '.join(MEASURE_FLAGS)}`): "
@@ -2050,5 +2050,10 @@ flags ({' '.join(STRICT_FLAGS)}) and with `-fsanitize=address,undefined`, and ch
 * the library, called through ctypes once per sample period in a closed loop on the exact
   nonlinear relative motion (Henderson (2.9), CVODES), brings the chaser to the final state
   within the problem's verification tolerance;
-* the static memory stays under {_kib(STATIC_MEMORY_BUDGET)}."""
+* the static memory stays under {_kib(STATIC_MEMORY_BUDGET)};
+* `rvd_demo_f` (float) prints the same status and a control within 1e-5 of the thrust bound
+  of the double build's;
+* cross-compiled for 32-bit ARM (ARMv7-A, hard float) and run under `qemu-arm`, the demos
+  print the host's numbers (`tests/test_codegen_arm.py`, where the cross tools are
+  installed)."""
     return out
