@@ -17,7 +17,8 @@ assertion; a FAIL is reported, not hidden, and does not change the exit status):
    (one call of every row per round, rotating order), so that all rows see the same machine
    state. The three optima must agree (delta-v to 1e-6 relative); ratios rvd / each peer.
    Goal: rvd's solve no slower than either peer (verdict on the min; the median's beside).
-2. **Build of every shipped problem** (``ocp/*.toml`` at its own N):
+2. **Build of every shipped problem** (``ocp/*.toml`` at its own N; files of another kind,
+   a ``[rocket]`` ascent, are named and skipped):
    ``ApproachSolver(load_problem(f)).build_time_s`` (min over builds in this process; also the
    first build of that problem in this process and the build in a fresh interpreter, which
    pays for loading the solver plugin), split into transcription
@@ -217,6 +218,18 @@ def verdict(ok: bool | None) -> str:
 # --------------------------------------------------------------------------------------------
 # Problems
 # --------------------------------------------------------------------------------------------
+
+
+def approach_files(other: bool = False) -> list[Path]:
+    """The shipped approach problems ``ocp/*.toml`` (``other``: the files of other kinds,
+    e.g. a ``[rocket]`` ascent, which ``load_problem`` does not read)."""
+    out = []
+    for path in sorted(OCP_DIR.glob("*.toml")):
+        with open(path, "rb") as fh:
+            kind_other = "rocket" in tomllib.load(fh)
+        if kind_other == other:
+            out.append(path)
+    return out
 
 
 def shipped(name: str) -> Problem:
@@ -480,7 +493,10 @@ def fresh_process_build(path: Path) -> dict:
 def section_builds(rep: Repeats, out, quick: bool, log) -> dict:
     out("\n=== 2. Build of every shipped problem (ocp/*.toml at its own N), build + solve ===")
     rows: dict = {}
-    for path in sorted(OCP_DIR.glob("*.toml")):
+    others = [p.name for p in approach_files(other=True)]
+    if others:
+        out(f"  (not approach problems, not measured here: {', '.join(others)})")
+    for path in approach_files():
         name = path.stem
         log(f"  [2] {name}")
         try:

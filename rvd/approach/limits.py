@@ -43,6 +43,7 @@ plan (and the target-orbit propagation of the time-varying models) gives up.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -183,12 +184,18 @@ def estimate_size(problem: Problem) -> SizeEstimate:
                         build_time_s=float(seconds), orbits=float(orbits))
 
 
-def _period(problem: Problem) -> float:
-    """The target's orbital period [s] (the field's GM: every shipped field shares EGM96's)."""
+@functools.lru_cache(maxsize=1)
+def _gm() -> float:
+    """The shipped fields' GM [m^3/s^2], read once per process (parsing the field's file
+    took ~7 ms of every build)."""
     from rvd.gravity import load_field
 
-    mu = load_field("point_mass").mu
-    return 2.0 * math.pi * math.sqrt(problem.target.semi_major_axis_m**3 / mu)
+    return float(load_field("point_mass").mu)
+
+
+def _period(problem: Problem) -> float:
+    """The target's orbital period [s] (the field's GM: every shipped field shares EGM96's)."""
+    return 2.0 * math.pi * math.sqrt(problem.target.semi_major_axis_m**3 / _gm())
 
 
 def size_issues(problem: Problem, estimate: SizeEstimate | None = None) -> list[str]:

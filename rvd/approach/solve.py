@@ -56,7 +56,7 @@ from rvd.approach.dense import dense_margins, distance_to_ellipsoid, fly_dense
 from rvd.approach.limits import check_size
 from rvd.approach.problem import Problem, check_solver_options
 from rvd.errors import InputError
-from rvd.transcription.solvers import SOLVER_TYPES, iterations
+from rvd.transcription.solvers import SOLVER_TYPES, Ipopt, iterations
 
 SOLVERS = tuple(SOLVER_TYPES)
 
@@ -412,7 +412,19 @@ def solver_for(problem: Problem, name: str | None = None):
     if name not in SOLVER_TYPES:
         raise InputError(f"solver {name!r} is not one of {list(SOLVER_TYPES)}")
     check_solver_options(dict(problem.solver_options))
-    return SOLVER_TYPES[name](**dict(problem.solver_options))
+    spec = SOLVER_TYPES[name](**dict(problem.solver_options))
+    if isinstance(spec, Ipopt) and "fuel-l2" in problem.objective_weights:
+        # the smooth L2 cone rows sigma^2 >= a.a are degenerate on coast arcs: a warm start
+        # does better with a larger barrier and smaller pushes there (see Ipopt.warm_mu_init)
+        spec = dataclasses.replace(spec, warm_mu_init=L2_WARM_MU_INIT,
+                                   warm_bound_push=L2_WARM_BOUND_PUSH)
+    return spec
+
+
+#: IPOPT's warm start on fuel-l2 problems (out-of-plane, 2 % longer horizon, iterations warm /
+#: cold: 108/121; with the defaults 1e-6 / 1e-4: 160/121)
+L2_WARM_MU_INIT = 1e-4
+L2_WARM_BOUND_PUSH = 1e-6
 
 
 # --------------------------------------------------------------------------------------------

@@ -117,6 +117,7 @@ def exact_zoh_interval(grid: TranscriptionGrid, k: int) -> Interval:
                 memo[key] = zoh_transition(A, B.reshape(nx, nu), c.reshape(nx), key[1])
             return memo[key]
 
+        cache["transition"] = transition
         if numeric:
             cache[key] = tuple(ca.DM(m) for m in transition(grid.p, h))
         else:
@@ -135,5 +136,63 @@ def exact_zoh_interval(grid: TranscriptionGrid, k: int) -> Interval:
     Phi, Gamma, offset = cache[key]
     x0, u0 = grid.X[k], grid.control(k, 0.0)
     x_end = Phi @ x0 + (Gamma @ u0 if grid.nu else 0) + offset
+    cache.setdefault("keys", set()).add(key)
+    if grid.layout == "condensed" and k == grid.N - 1 and len(cache["keys"]) == 1:
+        x_end = _condensed_end(grid, cache, key, numeric, h)
     quad = [QuadratureNode(k, grid.time(k, 0.0), h, x0, u0)]
     return Interval(x_end, x_end, [], quad)
+
+
+def _terminal_map(Phi: np.ndarray, Gamma: np.ndarray, psi: np.ndarray, N: int):
+    r"""``(Phi^N, [Phi^{N-1} Gamma, ..., Phi Gamma, Gamma], sum_k Phi^k psi)``: the end state
+    of ``N`` equal exact-ZOH steps as an explicit affine map of :math:`x_0` and the controls,
+    :math:`x_N = \Phi^N x_0 + \sum_{k<N} \Phi^{N-1-k} (\Gamma u_k + \psi)`."""
+    nx, nu = Gamma.shape
+    blocks = np.zeros((N, nx, nu))
+    power = np.eye(nx)
+    c = np.zeros(nx)
+    for j in range(N):  # power = Phi^j multiplies u_{N-1-j}
+        blocks[N - 1 - j] = power @ Gamma
+        c += power @ psi
+        power = Phi @ power
+    return power, np.concatenate(blocks, axis=1), c
+
+
+def _condensed_end(grid: TranscriptionGrid, cache: dict, key, numeric: bool, h):
+    r"""The condensed layout's end state :math:`x_N` in explicit form (:func:`_terminal_map`)
+    rather than the chain of ``N`` steps: the same affine function of :math:`x_0` and the
+    controls (equal to rounding), whose graph is one matrix-vector product, so the solver's
+    Jacobian is a copy of the map's entries instead of the derivative of an ``N``-deep
+    chain (the LP's construction and every evaluation of its constraint matrix).
+    The map's matrices are constants for a numeric step, else derived NLP parameters of the
+    same transition matrices (one pass of ``N`` small products per parameter change)."""
+    nx, nu, N = grid.nx, grid.nu, grid.N
+    transition = cache["transition"]
+    memo: dict = {}
+
+    def terminal(p_value, h_value):
+        mkey = (tuple(np.asarray(p_value, float).ravel()), float(h_value))
+        if mkey not in memo:
+            Phi, Gamma, psi = transition(p_value, h_value)
+            memo.clear()
+            memo[mkey] = _terminal_map(Phi, Gamma if nu else np.zeros((nx, 1)), psi, N)
+        return memo[mkey]
+
+    if numeric:
+        P_N, M, c = (ca.DM(m) for m in terminal(grid.p, h))
+    else:
+        b = grid.builder
+        name = grid._name("zoh")
+
+        def derive(value_of, part):
+            return terminal(value_of(grid.p), value_of(h)[0])[part].ravel(order="F")
+
+        P_N = ca.reshape(b.parameter(f"{name}.Phi_N", nx * nx,
+                                     derive=lambda v: derive(v, 0)), nx, nx)
+        M = ca.reshape(b.parameter(f"{name}.terminal_map", nx * max(nu, 1) * N,
+                                   derive=lambda v: derive(v, 1)), nx, max(nu, 1) * N)
+        c = b.parameter(f"{name}.terminal_offset", nx, derive=lambda v: derive(v, 2))
+    x_end = P_N @ grid.X[0] + c
+    if nu:
+        x_end = x_end + M @ ca.vertcat(*[grid.control(j, 0.0) for j in range(N)])
+    return x_end

@@ -287,8 +287,13 @@ class TranscriptionGrid:
 
     def h(self, k: int):
         """Length of interval ``k`` [s] (uses the stage-``k`` copy of a free time)."""
-        T = self._T_stage[k] if self._T_stage is not None else self.T
-        return T / self.N
+        if self._T_stage is not None:
+            return self._T_stage[k] / self.N
+        # one expression for every interval (T / N, built once: the graph shares it)
+        h = self.__dict__.get("_h_shared")
+        if h is None or h[0] is not self.T:
+            h = self._h_shared = (self.T, self.T / self.N)
+        return h[1]
 
     def time(self, k: int, tau: float):
         r"""Physical time :math:`t_0 + (k + \tau)\, h` [s] of fraction ``tau`` of interval ``k``.
@@ -304,7 +309,7 @@ class TranscriptionGrid:
         elif isinstance(self.T, float):
             t = self.t0 + (k + tau) * self.T / self.N
         else:
-            t = self.t0 + (k + tau) * (self.T / self.N)
+            t = self.t0 + (k + tau) * self.h(k)
         self._time_cache[key] = t
         if not isinstance(t, float) and self._T_stage is None:
             self._time_numeric[id(t)] = self.numeric_time(k, tau)

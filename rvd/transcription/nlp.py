@@ -239,6 +239,8 @@ class NLPBuilder:
         self._version = 0  # bumped on every structural change; invalidates caches
         self._assembled: tuple[int, dict] | None = None
         self._value_cache: dict[int, tuple[Any, ca.Function, int]] = {}
+        self._shared: tuple[int, dict] = (-1, {})
+        self._p_cache: tuple[Any, Any, Any] = (None, None, None)
 
     # ------------------------------------------------------------------ declaration
 
@@ -335,10 +337,22 @@ class NLPBuilder:
 
     def parameter_values(self) -> np.ndarray:
         """All parameter values in the order of :meth:`nlp`'s ``p`` (derived ones computed)."""
+        key = (self._p_version, self._version)
+        if self._p_cache[0] == key:
+            return self._p_cache[1]
         values = self._parameter_dict()
-        if not values:
-            return np.zeros(0)
-        return np.concatenate([values[name] for name in self._parameters])
+        out = (np.concatenate([values[name] for name in self._parameters]) if values
+               else np.zeros(0))
+        out.setflags(write=False)  # cached until a value or the structure changes
+        self._p_cache = (key, out, None)
+        return out
+
+    def _parameter_dm(self) -> ca.DM:
+        """:meth:`parameter_values` as a ``casadi.DM`` (cached with it)."""
+        values = self.parameter_values()
+        if self._p_cache[2] is None:
+            self._p_cache = (self._p_cache[0], values, ca.DM(values))
+        return self._p_cache[2]
 
     @property
     def n_p(self) -> int:
@@ -383,7 +397,12 @@ class NLPBuilder:
             time: physical time [s] of the rows (float or scalar expression), or ``None``.
             scale: :math:`\sigma`, the physical size of an O(1) residual (scalar or per row).
         """
-        g = ca.vec(expr) if not isinstance(expr, (int, float)) else self.sym(expr)
+        if isinstance(expr, (int, float)):
+            g = self.sym(expr)
+        elif isinstance(expr, (ca.SX, ca.MX)) and expr.size2() == 1:
+            g = expr  # already a column (ca.vec is a ~10 us call per row group)
+        else:
+            g = ca.vec(expr)
         m = g.numel()
         if m == 0:
             return
@@ -394,7 +413,7 @@ class NLPBuilder:
             raise InputError(f"constraint group {group!r}: lb > ub")
         self._constraints.append(
             _Constraint(
-                g=g / ca.DM(scale_v),
+                g=g / ca.DM(scale_v),  # a new expression: the caller's is not kept
                 lb=lb_v / scale_v,
                 ub=ub_v / scale_v,
                 scale=scale_v,
@@ -445,7 +464,7 @@ class NLPBuilder:
         if t.numel() != 1:
             raise InputError(f"second-order cone of group {group!r}: t must be a scalar, got "
                              f"{t.shape}")
-        v = ca.vec(v)
+        v = v if v.size2() == 1 else ca.vec(v)
         if v.numel() == 0:
             raise InputError(f"second-order cone of group {group!r}: v is empty")
         nlp_form = self._expression(nlp_form)
@@ -480,7 +499,8 @@ class NLPBuilder:
             )
         if var.continuity_rank is not None:
             raise InputError(f"variable {target!r} is already the target of a continuity row")
-        value = ca.vec(value)
+        if not (isinstance(value, (ca.SX, ca.MX)) and value.size2() == 1):
+            value = ca.vec(value)
         if value.numel() != var.scale.size:
             raise InputError(
                 f"continuity into {target!r}: value has {value.numel()} rows, "
@@ -622,8 +642,8 @@ class NLPBuilder:
             self._value_cache[key] = hit
             while len(self._value_cache) > _VALUE_CACHE_SIZE:
                 self._value_cache.pop(next(iter(self._value_cache)))
-        p_val = self.parameter_values() if p is None else np.asarray(p, float).ravel()
-        results = hit[1].call([ca.DM(np.asarray(w, dtype=float).ravel()), ca.DM(p_val)])
+        p_dm = self._parameter_dm() if p is None else ca.DM(np.asarray(p, float).ravel())
+        results = hit[1].call([ca.DM(np.asarray(w, dtype=float).ravel()), p_dm])
         values = [_as_numpy(r) for r in results]
         return values if many else values[0]
 
@@ -633,7 +653,7 @@ class NLPBuilder:
         """Rows violated by more than ``tol`` (physical units), worst first."""
         asm = self._assembly()
         g_val, t_val = asm["eval_gt"](np.asarray(w, dtype=float).ravel(),
-                                      self.parameter_values())
+                                      self._parameter_dm())
         g_val = np.asarray(g_val).ravel()
         t_val = np.asarray(t_val).ravel()
         b = self.bounds()
@@ -717,6 +737,15 @@ class NLPBuilder:
         return issues
 
     # ------------------------------------------------------------------ solving
+
+    def shared_functions(self, key) -> dict:
+        """A dict, one per ``key`` and builder structure, in which solver constructions of
+        this NLP keep the derivative Functions they can share (see
+        :meth:`rvd.transcription.solvers.Ipopt.construct`); emptied when the structure
+        changes."""
+        if self._shared[0] != self._version:
+            self._shared = (self._version, {})
+        return self._shared[1].setdefault(key, {})
 
     def solver(self, spec=None):
         """Build a solver of this NLP once (:class:`rvd.transcription.solvers.BuiltSolver`);

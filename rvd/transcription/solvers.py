@@ -9,10 +9,12 @@ parameter values, bounds and initial points (rockit's ``to_function``, acados'
 
 Warm starts (:meth:`BuiltSolver.solve` with ``lam_x0``/``lam_g0``): IPOPT is started from the
 previous primal-dual point with a small barrier parameter (``warm_start_init_point``,
-``mu_init`` :math:`10^{-4}` by default, bound pushes :math:`10^{-6}`), so that a neighbouring
+``mu_init`` :math:`10^{-6}` by default, bound pushes :math:`10^{-4}`), so that a neighbouring
 solution costs a fraction of a cold start's iterations; a warm start that does not converge is
 retried cold (both counted). IPOPT reads its options when it is
-constructed, so the warm-start instance is a second solver built on first use. HiGHS (an
+constructed, so the warm-start instance is a second solver built on first use; it is handed
+the first instance's derivative Functions (:meth:`Ipopt.construct`), so it costs tens of
+milliseconds, not a second construction. HiGHS (an
 LP/QP solver) and fatrop take the primal point only; Clarabel (a conic interior-point method
 for second-order cone programs, :mod:`rvd.transcription.conic`) takes no starting point.
 """
@@ -90,11 +92,16 @@ class Ipopt(SolverSpec):
     #: 300: Restoration_Failed) and stops ~1e-6 (relative) above the optimum on the L1
     #: problems; 1e-3 solves all shipped problems (casadi 3.8.2, measured)
     mu_init: float = 1e-3
-    #: measured on the shipped problems with a 2 % longer horizon (iterations warm / cold):
-    #: rbar cone 30/39, fly-around 11/36, elliptic 59/18 .. 6/18, L2 out-of-plane 108/92;
+    #: measured on the shipped problems warm-started from the solution at a 2 % longer
+    #: horizon (iterations warm / cold, IPOPT, casadi 3.8.2): with mu_init 1e-6 and pushes
+    #: 1e-4: elliptic 6/17, fly-around 6/25, R-bar cone 30/44, final approach 63/121, V-bar
+    #: 4/11; with the former 1e-4 / 1e-6: 69/17 (the elliptic warm start was 4x worse than
+    #: cold), 11/25, 36/44, 52/121, 8/11. Only the L2 problem's degenerate cone rows
+    #: (sigma^2 >= a.a, out-of-plane) are better with the former (108/121 against 160/121):
+    #: :func:`rvd.approach.solve.solver_for` picks those for fuel-l2.
     #: mu_init 1e-6 with pushes 1e-9 was worse on the L1/L2 problems (70/39, 374/92)
-    warm_mu_init: float = 1e-4
-    warm_bound_push: float = 1e-6
+    warm_mu_init: float = 1e-6
+    warm_bound_push: float = 1e-4
 
     name: ClassVar[str] = "ipopt"
 
@@ -114,6 +121,37 @@ class Ipopt(SolverSpec):
         # reach the user's terminal raw
         return self._merge({"ipopt": ipopt, "print_time": False, "error_on_fail": False,
                             "show_eval_warnings": False})
+
+    def construct(self, builder, opts: dict[str, Any]):
+        """``casadi.nlpsol`` with IPOPT, sharing the derivative Functions of the builder.
+
+        CasADi builds the gradient, constraint Jacobian and Lagrangian Hessian of the NLP
+        (SX, symbolically) for every solver it constructs, and that is most of the build
+        time. The first IPOPT instance of a builder structure builds them; every later one
+        (the warm-start instance, the polish of a Clarabel solve, the retries of a doubtful
+        claim) is handed the same Functions through nlpsol's ``grad_f``, ``jac_g`` and
+        ``hess_lag`` options (:meth:`NLPBuilder.shared_functions`): the same numbers, none
+        of the construction. Unless the options ask for them, ``lam_p`` (the parameters'
+        multipliers, which rvd does not use) is not computed, so nlpsol does not build its
+        ``nlp_grad`` Function (the Lagrangian's gradient in x and p, the largest of all).
+        """
+        opts = dict(opts)
+        asked = ("calc_lam_p", "calc_lam_x", "calc_f", "calc_g", "calc_multipliers",
+                 "no_nlp_grad")
+        if not any(key in opts for key in asked):
+            opts.update(calc_lam_p=False, no_nlp_grad=True)
+        own = ("grad_f", "jac_g", "hess_lag")
+        # the Hessian exists only with the exact one; the key keeps the two kinds apart
+        hessian = str(opts.get("ipopt", {}).get("hessian_approximation", "exact"))
+        shared = builder.shared_functions(("ipopt", hessian))
+        if any(key in opts for key in own):  # the caller's own Functions: not shared
+            return ca.nlpsol(f"rvd_{self.name}", self.name, builder.nlp(), opts)
+        solver = ca.nlpsol(f"rvd_{self.name}", self.name, builder.nlp(), {**opts, **shared})
+        if not shared:
+            names = {"grad_f": "nlp_grad_f", "jac_g": "nlp_jac_g", "hess_lag": "nlp_hess_l"}
+            shared.update({key: solver.get_function(name) for key, name in names.items()
+                           if solver.has_function(name)})
+        return solver
 
 
 @dataclass(frozen=True)
@@ -139,11 +177,23 @@ class Highs(SolverSpec):
     name: ClassVar[str] = "highs"
     needs_qp: ClassVar[bool] = True
     algorithm: str | None = None  # None: HiGHS' choice; "ipm", "simplex"
+    #: HiGHS' presolve: ``None`` = off for an LP/QP of at most :data:`SMALL_ROWS` rows (the
+    #: condensed exact-ZOH LP: 6 terminal rows, 6N variables, where presolve finds nothing
+    #: to remove and takes half of the solve: 0.82 against 1.68 ms at N = 100, the same
+    #: optimum and 6 simplex iterations, measured), HiGHS' default otherwise; or "on"/"off"
+    presolve: str | None = None
+
+    SMALL_ROWS: ClassVar[int] = 64
 
     def options(self, builder, warm: bool) -> dict[str, Any]:
         highs: dict[str, Any] = {"output_flag": bool(self.print_level)}
         if self.algorithm:
             highs["solver"] = self.algorithm
+        presolve = self.presolve
+        if presolve is None and self.defaults and builder.n_g <= self.SMALL_ROWS:
+            presolve = "off"
+        if presolve is not None:
+            highs["presolve"] = presolve
         return self._merge({"print_time": False, "error_on_fail": False, "highs": highs})
 
     def construct(self, builder, opts: dict[str, Any]):
@@ -287,7 +337,7 @@ class BuiltSolver:
             success=bool(stats.get("success", False)), return_status=status, stats=stats,
             lam_x=np.asarray(res["lam_x"], float).ravel(),
             lam_g=np.asarray(res["lam_g"], float).ravel(),
-            p=np.asarray(args["p"], float).ravel())
+            p=np.array(args["p"], float).ravel())
 
     def solve(self, *, x0=None, lam_x0=None, lam_g0=None):
         """Solve with the builder's current bounds and parameter values.
@@ -345,5 +395,5 @@ class BuiltSolver:
             stats=stats,
             lam_x=np.asarray(res["lam_x"], float).ravel(),
             lam_g=np.asarray(res["lam_g"], float).ravel(),
-            p=np.asarray(args["p"], float).ravel(),
+            p=np.array(args["p"], float).ravel(),
         )
