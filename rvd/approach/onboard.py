@@ -42,8 +42,12 @@ by the sign of :math:`\varphi'` (:func:`_line_search`: the full range :math:`t \
 4]` by bisection at geometric means, then a secant step). The start is the better (larger
 :math:`d`) of the warm start and the best multiple :math:`s\lambda_E` of the minimum-energy
 multiplier :math:`\lambda_E` (the solution without the :math:`L_1` term and the bounds; the
-multiple by the same line search along the ray). The iterations are one SX Function looped by
-``mapaccum`` (a C ``for`` loop, not unrolled): the same work on every call.
+multiple by the same line search along the ray). The iterations are one Function looped by
+``mapaccum`` (a C ``for`` loop, not unrolled): the same work on every call. Inside it the line
+search calls one SX Function of :math:`\varphi'(t)` (the 60 closed forms) instead of
+inlining ``trials + 1`` copies of it: the generated C is a third smaller (270 against 413 kB
+of machine code at -O2) and a third faster (30 against 43 us per call, measured at export),
+its hot loop running from the instruction cache; the numbers are the same to the last bit.
 
 Why not the prototype's settings (:math:`\delta = 10^{-3}`, 4 halving trials with Armijo,
 :math:`\lambda_E` as the start, 10 iterations): where few components are free the dual is flat
@@ -414,11 +418,14 @@ def _line_search(dphi, slope, t_min: float, t_max: float, trials: int):
     decades are found: the Newton step is too long by up to :math:`1/\varepsilon` where the
     dual is flat), then the secant root of :math:`\varphi'` in the last bracket (exact where
     :math:`\varphi'` is linear there). Fixed work: ``trials + 1`` evaluations of ``dphi``,
-    no evaluation of :math:`\varphi` itself (whose differences round off near the optimum)."""
+    no evaluation of :math:`\varphi` itself (whose differences round off near the optimum).
+    SX or MX alike (``slope``'s type): with MX, ``dphi`` calls a Function (its body once in
+    generated C)."""
+    sym = ca.MX if isinstance(slope, ca.MX) else ca.SX
     f_max = dphi(t_max)
-    lo, f_lo = ca.SX(0), slope  # the largest step known to ascend (phi' >= 0)
-    hi, f_hi = ca.SX(t_max), f_max  # the smallest step known to descend (phi' < 0)
-    a, b = ca.SX(t_min), ca.SX(t_max)
+    lo, f_lo = sym(0), slope  # the largest step known to ascend (phi' >= 0)
+    hi, f_hi = sym(t_max), f_max  # the smallest step known to descend (phi' < 0)
+    a, b = sym(t_min), sym(t_max)
     for _ in range(trials):
         m = ca.sqrt(a * b)
         f_m = dphi(m)
@@ -433,8 +440,9 @@ def _line_search(dphi, slope, t_min: float, t_max: float, trials: int):
 
 
 def _pieces(spec: OnboardSpec, name: str, precision: str = "double"):
-    """The SX Functions of the solver: grid data, start, one Newton iteration, result
-    (``precision``: the arithmetic the status tolerance is set for)."""
+    """The Functions of the solver: grid data, start, one Newton iteration, result (SX; the
+    start and the iteration MX graphs of SX pieces around their line searches; ``precision``:
+    the arithmetic the status tolerance is set for)."""
     N, n = spec.intervals, spec.n
     nv = 3 * N
     S = ca.DM(spec.terminal_weights)
@@ -473,28 +481,52 @@ def _pieces(spec: OnboardSpec, name: str, precision: str = "double"):
     hinv = ca.SX.sym("h_inv", nv)
 
     def directional(origin, direction, g_origin):
-        """t -> d/dt d(origin + t direction), and its value at t = 0."""
+        r"""The data of :math:`t \mapsto \frac{d}{dt} d(\lambda + t p)` along ``direction``
+        from ``origin`` (SX): ``(g_origin, c_dir, g_dir, offset, curv)``, the arguments of
+        ``slope_along`` after ``t``, and its value at t = 0."""
         c_dir = Cs.T @ direction
         g_dir = c_dir * hinv
         offset = ca.dot(direction, bs) + spec.eps * ca.dot(direction, origin)
         curv = spec.eps * ca.dot(direction, direction)
+        at_zero = ca.dot(c_dir, dual.controls(g_origin)) - offset
+        return [g_origin, c_dir, g_dir, offset, curv], at_zero
 
-        def dphi(t):
-            return ca.dot(c_dir, dual.controls(g_origin + t * g_dir)) - offset - t * curv
-        return dphi
+    # phi'(t) along a direction as one SX Function, called (not inlined) by the line searches
+    # of the MX pieces below: generated C holds its body once, so that the trials * iterations
+    # evaluations run from the instruction cache instead of 100 kB of unrolled copies
+    t_s, off_s, cu_s = ca.SX.sym("t"), ca.SX.sym("offset"), ca.SX.sym("curv")
+    g0_s, cd_s, gd_s = (ca.SX.sym(k, nv) for k in ("g_origin", "c_dir", "g_dir"))
+    slope_along = ca.Function(
+        f"{name}_slope", [t_s, g0_s, cd_s, gd_s, off_s, cu_s],
+        [ca.dot(cd_s, dual.controls(g0_s + t_s * gd_s)) - off_s - t_s * cu_s],
+        ["t", "g_origin", "c_dir", "g_dir", "offset", "curv"], ["dphi"])
+
+    def searched(data, slope0, step_range):
+        """The line-search step (MX) along ``data`` (MX results of a ``directional``)."""
+        return _line_search(lambda t: slope_along(t, *data), slope0, *step_range,
+                            spec.line_search_trials)
+
+    def mx_args():
+        return (ca.MX.sym("C", Cs.sparsity()), ca.MX.sym("b", 6), ca.MX.sym("h", nv),
+                ca.MX.sym("h_inv", nv))
 
     # --- start: the better of the warm start and the best multiple of the energy multiplier -
     lam_ws = ca.SX.sym("lam_ws", 6)
     blocks = _blocks(C.sparsity())
     lam_energy = -_regularized_solve(Cs, hinv / spec.beta, spec.eps, bs, blocks)
-    ray = directional(ca.SX.zeros(6), lam_energy, ca.SX.zeros(nv))
-    scale = _line_search(ray, ray(0), *spec.start_range, spec.line_search_trials)
-    lam_ray = scale * lam_energy
+    ray, ray0 = directional(ca.SX.zeros(6), lam_energy, ca.SX.zeros(nv))
+    energy = ca.Function(f"{name}_energy", [Cs, bs, hinv], [lam_energy, *ray, ray0])
+    lam_ray = ca.SX.sym("lam_ray", 6)
     g_ws, g_ray = (Cs.T @ lam_ws) * hinv, (Cs.T @ lam_ray) * hinv
     better = (dual.value(lam_ws, g_ws, dual.controls(g_ws), hw, bs)
               >= dual.value(lam_ray, g_ray, dual.controls(g_ray), hw, bs))
     lam_start = ca.if_else(better, lam_ws, lam_ray)  # a nan warm start is never better
-    start = ca.Function(f"{name}_start", [lam_ws, Cs, bs, hw, hinv], [lam_start],
+    choose = ca.Function(f"{name}_choose", [lam_ws, lam_ray, Cs, bs, hw, hinv], [lam_start])
+    lam_ws_m, (C_m, b_m, h_m, hinv_m) = ca.MX.sym("lam_ws", 6), mx_args()
+    lam_e, *ray_m, ray0_m = energy(C_m, b_m, hinv_m)
+    scale = searched(ray_m, ray0_m, spec.start_range)
+    start = ca.Function(f"{name}_start", [lam_ws_m, C_m, b_m, h_m, hinv_m],
+                        [choose(lam_ws_m, scale * lam_e, C_m, b_m, h_m, hinv_m)],
                         ["lam_ws", "C", "b", "h", "h_inv"], ["lam"])
 
     # --- one semismooth Newton iteration with its line search ------------------------------
@@ -503,9 +535,13 @@ def _pieces(spec: OnboardSpec, name: str, precision: str = "double"):
     ascent = Cs @ v - bs - spec.eps * lam
     curvature = (dual.free(g) + spec.delta) * hinv / spec.beta
     step = _regularized_solve(Cs, curvature, spec.eps, ascent, blocks)
-    t = _line_search(directional(lam, step, g), ca.dot(ascent, step), *spec.step_range,
-                     spec.line_search_trials)
-    newton = ca.Function(f"{name}_newton", [lam, Cs, bs, hw, hinv], [lam + t * step],
+    along, _ = directional(lam, step, g)
+    direction = ca.Function(f"{name}_direction", [lam, Cs, bs, hinv],
+                            [step, ca.dot(ascent, step), *along])
+    lam_m, (C_m, b_m, h_m, hinv_m) = ca.MX.sym("lam", 6), mx_args()
+    step_m, slope0, *along_m = direction(lam_m, C_m, b_m, hinv_m)
+    t = searched(along_m, slope0, spec.step_range)
+    newton = ca.Function(f"{name}_newton", [lam_m, C_m, b_m, h_m, hinv_m], [lam_m + t * step_m],
                          ["lam", "C", "b", "h", "h_inv"], ["lam_next"])
 
     # --- result ------------------------------------------------------------------------------
