@@ -4,7 +4,7 @@
 
     rvd.function("rvd_cw_xdot")          # the casadi.Function, built on first request, cached
     rvd.functions()                      # [FunctionInfo(name, description, source, inputs, ...)]
-    rvd.model("rel_nonlinear_j2_aug")    # a ModelDescription (rvd.model)
+    rvd.model("rel_nonlinear_j2_aug")    # a ModelDescription (rvd.modeling)
     rvd.models()
 
 The registry holds builders, not Functions: importing it builds nothing. A Function is built
@@ -40,7 +40,7 @@ Models: ``cw``, ``rel_<model>_<field>_aug``, ``rel_<model>_<field>_tv``,
 Units come from :data:`UNITS`, keyed by input/output name. The placeholder names ``x``, ``u``,
 ``p``, ``xdot``, ``x0``, ``xf`` of the ``f(x, u, p)`` Functions and of their steps mean different
 vectors in different Functions; their units are read from the Function's model description
-(:meth:`rvd.model.ModelDescription.units_text`) instead.
+(:meth:`rvd.modeling.ModelDescription.units_text`) instead.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 
 from rvd.errors import InputError
-from rvd.model import ModelDescription
+from rvd.modeling import ModelDescription
 from rvd.transcription.shooting import INTEGRATORS
 
 __all__ = ["UNITS", "FunctionInfo", "function", "function_info", "function_names",
@@ -378,7 +378,7 @@ def function(name: str) -> ca.Function:
 
 
 def model(name: str) -> ModelDescription:
-    """The registered :class:`rvd.model.ModelDescription` ``name`` (built once, cached)."""
+    """The registered :class:`rvd.modeling.ModelDescription` ``name`` (built once, cached)."""
     builders = _model_registry()
     if name not in builders:
         raise _unknown("model", name, builders, "rvd.registry.model_names()")

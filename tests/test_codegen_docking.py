@@ -27,7 +27,7 @@ from rvd.docking import guidance
 from rvd.docking import simulate as sim
 from rvd.docking.scenario import load_scenario, scenarios_dir
 from rvd.dynamics import atmosphere
-from rvd.model import block_slices
+from rvd.modeling import block_slices
 
 CC, MAKE, NM = shutil.which("cc"), shutil.which("make"), shutil.which("nm")
 pytestmark = pytest.mark.skipif(None in (CC, MAKE, NM),

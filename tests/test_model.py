@@ -1,4 +1,4 @@
-"""Model descriptions (rvd.model; the *_model functions of rvd.dynamics.relative_motion)
+"""Model descriptions (rvd.modeling; the *_model functions of rvd.dynamics.relative_motion)
 against independent truths: the CasADi symbols each named block covers, kinematic identities
 read by block name, Henderson (2.20) as (2.15) with (2.17)-(2.19) on a circular point-mass
 orbit, and the 6-state time-varying forms against the 13-state augmented ones."""
@@ -11,7 +11,7 @@ from rvd import gravity
 from rvd.constants import OMEGA_EARTH
 from rvd.dynamics import relative_motion as rm
 from rvd.errors import InputError
-from rvd.model import ModelDescription, rate_unit, units_text, vector_block
+from rvd.modeling import ModelDescription, rate_unit, units_text, vector_block
 from rvd.orbit import Ephemeris, mean_motion, state_from_elements
 
 FIELDS = ("point_mass", "j2", "egm96")
@@ -247,7 +247,7 @@ def test_bad_model_and_mismatched_ephemeris_raise_input_error(fields):
 
 
 # --------------------------------------------------------------------------------------------
-# Helpers of rvd.model
+# Helpers of rvd.modeling
 # --------------------------------------------------------------------------------------------
 
 

@@ -14,7 +14,7 @@ import rvd
 from rvd import cli, gravity, registry
 from rvd.dynamics import relative_motion as rm
 from rvd.errors import InputError
-from rvd.model import units_text, vector_block
+from rvd.modeling import units_text, vector_block
 from rvd.orbit import state_from_elements
 
 MU = gravity.load_field("point_mass").mu
@@ -213,3 +213,17 @@ def test_rvd_functions_one_name_and_a_bad_name(capsys):
     assert cli.main(["functions", "rvd_ref_egm69"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'rvd_ref_egm69'" in err[0] and "'rvd_ref_egm96'" in err[0]
+
+
+def test_rvd_model_is_the_lookup_even_after_the_model_module_is_imported():
+    """``rvd.model(name)`` once shadowed itself: the module of the model descriptions was
+    ``rvd.model`` too, and importing it (as the registry does) replaced the function by the
+    module. The module is ``rvd.modeling`` now."""
+    import subprocess
+    import sys
+
+    code = ("import rvd, rvd.modeling, rvd.registry; m = rvd.model('cw'); "
+            "assert m is rvd.registry.model('cw'); print(type(m).__name__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "ModelDescription"

@@ -24,7 +24,7 @@ from rvd.docking.scenario import load_scenario, scenarios_dir
 from rvd.docking.vehicles import vehicles_dir
 from rvd.dynamics import atmosphere, sixdof
 from rvd.gravity import load_field
-from rvd.model import block_slices
+from rvd.modeling import block_slices
 
 SCENARIOS = sorted(p for p in scenarios_dir().glob("*.toml") if not p.name.startswith("rocket_"))
 STEMS = [p.stem for p in SCENARIOS]

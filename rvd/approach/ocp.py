@@ -39,7 +39,7 @@ from rvd.approach.problem import Problem
 from rvd.dynamics import relative_motion as rm
 from rvd.errors import InputError
 from rvd.integrators import propagate
-from rvd.model import ModelDescription
+from rvd.modeling import ModelDescription
 from rvd.orbit import Ephemeris, mean_motion, state_from_elements
 from rvd.transcription import FreeTime, NLPBuilder, Trajectory, method_from, transcribe
 
@@ -54,7 +54,7 @@ TIME_TOL = 1e-9
 
 @dataclass(frozen=True)
 class ApproachModel:
-    """The dynamics of one problem: its :class:`~rvd.model.ModelDescription` (``f(x,
+    """The dynamics of one problem: its :class:`~rvd.modeling.ModelDescription` (``f(x,
     a_cmd_lvlh, p)`` with named blocks: ``r_ct_lvlh``, ``v_ct_lvlh``, and for the 13-state
     forms ``r_tgt_eci``, ``v_tgt_eci``, ``greenwich_angle``), the parameter values (an array,
     or ``p(t)`` for the time-varying reference quantities) and the truth model (the exact

@@ -357,7 +357,7 @@ def _ios(f: ca.Function, doc: _Doc, model) -> tuple[_IO, ...]:
 
 
 def _blocks(model, vec: str, rate: bool):
-    from rvd.model import rate_unit
+    from rvd.modeling import rate_unit
 
     out, start = [], 0
     for b in model.blocks(vec):
@@ -1527,7 +1527,7 @@ def export_docking(scenario_path_or_scenario, out_dir: str | os.PathLike, *,
     p = sim.model_parameters(scenario, model)
     p_loop = sim.loop_parameters(scenario, x0, model)
     loop = guidance.loop_blocks(K, G)
-    from rvd.model import units_text
+    from rvd.modeling import units_text
 
     units = {("in", "x"): model.units_text("x"), ("in", "carry"): "s",
              ("in", "p"): model.units_text("p"), ("in", "p_loop"): units_text(loop),

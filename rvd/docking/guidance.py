@@ -54,7 +54,7 @@ import numpy as np
 from rvd import frames
 from rvd.dynamics import attitude, docking, sixdof
 from rvd.dynamics.relative_motion import reference_function
-from rvd.model import Block, block_slices, pack_blocks, vector_block
+from rvd.modeling import Block, block_slices, pack_blocks, vector_block
 
 #: the mating flip: port frames are given with their x axis out of each vehicle, so the mated
 #: target-port frame of Henderson's (6.2) is the target port turned 180 deg about its z axis.

@@ -79,7 +79,8 @@ from rvd.docking.vehicles import (
 from rvd.errors import InputError
 from rvd.frames import dcm_from_euler321
 
-__all__ = ["ATTITUDE_MODES", "C_TDOCK_FROM_CDOCK_MATED", "DEFAULT_GATES", "GRAVITY", "Capture",
+__all__ = ["ATTITUDE_MODES", "CAPTURE_RANGES", "C_TDOCK_FROM_CDOCK_MATED", "DEFAULT_GATES",
+           "GATE_RANGES", "GRAVITY", "GUIDANCE_RANGES", "Capture",
            "ChaserSpec", "ChaserStart", "Gate", "Guidance", "Scenario", "TargetSpec",
            "aligned_attitude", "chaser_start", "load_scenario", "parse_scenario",
            "scenarios_dir"]
@@ -113,6 +114,42 @@ MAX_VELOCITY_DEADBAND_M_S = 0.1
 EULER_RANGES_DEG = ((-180.0, 180.0), (-90.0, 90.0), (-180.0, 180.0))
 #: Relative tolerance of "integration rate = an integer multiple of the control rate".
 RATE_RATIO_TOLERANCE = 1e-9
+
+#: The keys of ``[guidance]``, in the order they are read: key -> (low, high, unit,
+#: open_low): a value in (low, high] (``open_low``) or [low, high]; the defaults are those of
+#: :class:`Guidance`. The two time constants must also be at least one control period, the
+#: integration rate an integer multiple of the control rate. :mod:`rvd.schema` documents the
+#: file format from this table.
+GUIDANCE_RANGES: dict[str, tuple[float, float, str, bool]] = {
+    "control_rate_hz": (0.0, MAX_LOOP_RATE_HZ, "Hz", True),
+    "integration_rate_hz": (0.0, MAX_LOOP_RATE_HZ, "Hz", True),
+    "position_gain_1_s": (0.0, MAX_GAIN_1_S, "1/s", True),
+    "velocity_time_constant_s": (0.0, MAX_TIME_CONSTANT_S, "s", True),
+    "max_lateral_speed_m_s": (0.0, MAX_DOCKING_SPEED_M_S, "m/s", True),
+    "corridor_half_angle_deg": (0.0, MAX_CORRIDOR_HALF_ANGLE_DEG, "deg", True),
+    "attitude_gain_1_s": (0.0, MAX_GAIN_1_S, "1/s", True),
+    "max_attitude_rate_deg_s": (0.0, MAX_RATE_DEG_S, "deg/s", True),
+    "rate_time_constant_s": (0.0, MAX_TIME_CONSTANT_S, "s", True),
+    "attitude_deadband_deg": (0.0, MAX_ATTITUDE_DEADBAND_DEG, "deg", False),
+    "velocity_deadband_m_s": (0.0, MAX_VELOCITY_DEADBAND_M_S, "m/s", False),
+    "contact_speed_m_s": (0.0, MAX_DOCKING_SPEED_M_S, "m/s", True),
+    "corridor_margin_m": (0.0, MAX_LATERAL_OFFSET_M, "m", False),
+}
+#: The keys of each ``[[guidance.gate]]`` (both required), as :data:`GUIDANCE_RANGES`.
+GATE_RANGES: dict[str, tuple[float, float, str, bool]] = {
+    "range_m": (0.0, MAX_PORT_DISTANCE_M, "m", True),
+    "max_closing_speed_m_s": (0.0, MAX_DOCKING_SPEED_M_S, "m/s", True),
+}
+#: The keys of ``[capture]``, as :data:`GUIDANCE_RANGES` (defaults: :class:`Capture`); the
+#: minimum closing speed must also be below the maximum.
+CAPTURE_RANGES: dict[str, tuple[float, float, str, bool]] = {
+    "max_closing_speed_m_s": (0.0, MAX_DOCKING_SPEED_M_S, "m/s", True),
+    "min_closing_speed_m_s": (0.0, MAX_DOCKING_SPEED_M_S, "m/s", False),
+    "max_lateral_offset_m": (0.0, MAX_LATERAL_OFFSET_M, "m", True),
+    "max_lateral_speed_m_s": (0.0, MAX_DOCKING_SPEED_M_S, "m/s", True),
+    "max_misalignment_deg": (0.0, MAX_MISALIGNMENT_DEG, "deg", True),
+    "max_relative_rate_deg_s": (0.0, MAX_RATE_DEG_S, "deg/s", True),
+}
 
 
 # --------------------------------------------------------------------------------------------
@@ -447,10 +484,8 @@ def _read_gates(g: _Reader) -> tuple[Gate, ...]:
     tables = g.tables("gate")
     gates = []
     for gt in tables:
-        gates.append(Gate(
-            range_m=_in_range(gt, "range_m", ..., 0.0, MAX_PORT_DISTANCE_M, "m"),
-            max_closing_speed_m_s=_in_range(gt, "max_closing_speed_m_s", ..., 0.0,
-                                            MAX_DOCKING_SPEED_M_S, "m/s")))
+        gates.append(Gate(**{name: _in_range(gt, name, ..., low, high, unit, open_low=open_low)
+                             for name, (low, high, unit, open_low) in GATE_RANGES.items()}))
         gt.done()
     if not gates:
         raise InputError(f"{g.key('gate')} is empty: give at least one gate or leave the key "
@@ -471,9 +506,10 @@ def _read_gates(g: _Reader) -> tuple[Gate, ...]:
 
 def _read_guidance(g: _Reader) -> Guidance:
     d = Guidance()
-    control = _in_range(g, "control_rate_hz", d.control_rate_hz, 0.0, MAX_LOOP_RATE_HZ, "Hz")
-    integration = _in_range(g, "integration_rate_hz", d.integration_rate_hz, 0.0,
-                            MAX_LOOP_RATE_HZ, "Hz")
+    control = _in_range(g, "control_rate_hz", d.control_rate_hz,
+                        *GUIDANCE_RANGES["control_rate_hz"][:3])
+    integration = _in_range(g, "integration_rate_hz", d.integration_rate_hz,
+                            *GUIDANCE_RANGES["integration_rate_hz"][:3])
     ratio = integration / control
     if round(ratio) < 1 or abs(ratio - round(ratio)) > RATE_RATIO_TOLERANCE * ratio:
         raise InputError(f"{g.key('integration_rate_hz')} = {integration:g} Hz is not an integer "
@@ -482,40 +518,24 @@ def _read_guidance(g: _Reader) -> Guidance:
     period = 1.0 / control
 
     def time_constant(name: str, default: float) -> float:
-        value = _in_range(g, name, default, 0.0, MAX_TIME_CONSTANT_S, "s")
+        value = _in_range(g, name, default, *GUIDANCE_RANGES[name][:3])
         if value < period:
             raise InputError(f"{g.key(name)} = {value:g} s is shorter than the control period "
                              f"{period:g} s (1 / {g.key('control_rate_hz')})")
         return value
 
-    guidance = Guidance(
-        control_rate_hz=control,
-        integration_rate_hz=integration,
-        position_gain_1_s=_in_range(g, "position_gain_1_s", d.position_gain_1_s, 0.0,
-                                    MAX_GAIN_1_S, "1/s"),
-        velocity_time_constant_s=time_constant("velocity_time_constant_s",
-                                               d.velocity_time_constant_s),
-        gates=_read_gates(g),
-        max_lateral_speed_m_s=_in_range(g, "max_lateral_speed_m_s", d.max_lateral_speed_m_s,
-                                        0.0, MAX_DOCKING_SPEED_M_S, "m/s"),
-        corridor_half_angle_deg=_in_range(g, "corridor_half_angle_deg",
-                                          d.corridor_half_angle_deg, 0.0,
-                                          MAX_CORRIDOR_HALF_ANGLE_DEG, "deg"),
-        attitude_gain_1_s=_in_range(g, "attitude_gain_1_s", d.attitude_gain_1_s, 0.0,
-                                    MAX_GAIN_1_S, "1/s"),
-        max_attitude_rate_deg_s=_in_range(g, "max_attitude_rate_deg_s",
-                                          d.max_attitude_rate_deg_s, 0.0, MAX_RATE_DEG_S,
-                                          "deg/s"),
-        rate_time_constant_s=time_constant("rate_time_constant_s", d.rate_time_constant_s),
-        attitude_deadband_deg=_in_range(g, "attitude_deadband_deg", d.attitude_deadband_deg,
-                                        0.0, MAX_ATTITUDE_DEADBAND_DEG, "deg", open_low=False),
-        velocity_deadband_m_s=_in_range(g, "velocity_deadband_m_s", d.velocity_deadband_m_s,
-                                        0.0, MAX_VELOCITY_DEADBAND_M_S, "m/s", open_low=False),
-        contact_speed_m_s=_in_range(g, "contact_speed_m_s", d.contact_speed_m_s, 0.0,
-                                    MAX_DOCKING_SPEED_M_S, "m/s"),
-        corridor_margin_m=_in_range(g, "corridor_margin_m", d.corridor_margin_m, 0.0,
-                                    MAX_LATERAL_OFFSET_M, "m", open_low=False),
-    )
+    values = {}
+    for name, (low, high, unit, open_low) in GUIDANCE_RANGES.items():
+        if name in ("control_rate_hz", "integration_rate_hz"):
+            continue
+        if name == "max_lateral_speed_m_s":  # the file order: gates before the lateral speed
+            values["gates"] = _read_gates(g)
+        if name in ("velocity_time_constant_s", "rate_time_constant_s"):
+            values[name] = time_constant(name, getattr(d, name))
+        else:
+            values[name] = _in_range(g, name, getattr(d, name), low, high, unit,
+                                     open_low=open_low)
+    guidance = Guidance(control_rate_hz=control, integration_rate_hz=integration, **values)
     innermost = guidance.gates[0]
     if guidance.contact_speed_m_s > innermost.max_closing_speed_m_s:
         raise InputError(f"{g.key('contact_speed_m_s')} = {guidance.contact_speed_m_s:g} m/s is "
@@ -527,21 +547,9 @@ def _read_guidance(g: _Reader) -> Guidance:
 
 def _read_capture(c: _Reader) -> Capture:
     d = Capture()
-    capture = Capture(
-        max_closing_speed_m_s=_in_range(c, "max_closing_speed_m_s", d.max_closing_speed_m_s,
-                                        0.0, MAX_DOCKING_SPEED_M_S, "m/s"),
-        min_closing_speed_m_s=_in_range(c, "min_closing_speed_m_s", d.min_closing_speed_m_s,
-                                        0.0, MAX_DOCKING_SPEED_M_S, "m/s", open_low=False),
-        max_lateral_offset_m=_in_range(c, "max_lateral_offset_m", d.max_lateral_offset_m, 0.0,
-                                       MAX_LATERAL_OFFSET_M, "m"),
-        max_lateral_speed_m_s=_in_range(c, "max_lateral_speed_m_s", d.max_lateral_speed_m_s,
-                                        0.0, MAX_DOCKING_SPEED_M_S, "m/s"),
-        max_misalignment_deg=_in_range(c, "max_misalignment_deg", d.max_misalignment_deg, 0.0,
-                                       MAX_MISALIGNMENT_DEG, "deg"),
-        max_relative_rate_deg_s=_in_range(c, "max_relative_rate_deg_s",
-                                          d.max_relative_rate_deg_s, 0.0, MAX_RATE_DEG_S,
-                                          "deg/s"),
-    )
+    capture = Capture(**{name: _in_range(c, name, getattr(d, name), low, high, unit,
+                                         open_low=open_low)
+                         for name, (low, high, unit, open_low) in CAPTURE_RANGES.items()})
     if capture.min_closing_speed_m_s >= capture.max_closing_speed_m_s:
         raise InputError(f"{c.key('min_closing_speed_m_s')} = {capture.min_closing_speed_m_s:g} "
                          f"m/s must be below {c.key('max_closing_speed_m_s')} = "

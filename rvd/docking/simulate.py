@@ -307,8 +307,8 @@ ENGINES = ("auto", "c", "casadi")
 
 
 def period_engine(period_f, engine: str = "auto"):
-    """``(function, name)``: the period Function as compiled C (:func:`rvd.codegen.build.
-    compiled`, cached on disk; the same numbers, ~4x faster) for ``"c"``, or as it is
+    """``(function, name)``: the period Function as compiled C (:func:`rvd.codegen.build.compiled`,
+    cached on disk; the same numbers, ~4x faster) for ``"c"``, or as it is
     (CasADi's virtual machine) for ``"casadi"``; ``"auto"`` takes C when a compiler works."""
     from rvd.codegen.build import compiled, last_failure
 

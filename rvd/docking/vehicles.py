@@ -101,7 +101,7 @@ MIN_THRUST_N = 1.0e-3
 MAX_MIB_ON_TIME_S = 10.0
 #: The largest ballistic coefficient m / (C_D S) [kg/m^2] (a dense sphere is ~1e3..1e4).
 MAX_BALLISTIC_COEFFICIENT_KG_M2 = 1.0e5
-#: Relative tolerances: |I - I^T| of the largest |I|; a unit quaternion's norm; the triangle
+#: Relative tolerances, ``|I - I^T|`` of the largest ``|I|``; a unit quaternion's norm; the triangle
 #: inequality of the principal moments (I1 + I2 - I3 >= -tol max I): round-off of the
 #: numbers as printed in a file, not a physical margin.
 SYMMETRY_TOLERANCE = 1e-9

@@ -14,7 +14,7 @@ mass (kg m^2), constant (Henderson ignores propellant use).
 
 Every equation function is a pure function of CasADi values (SX, MX, DM alike); each has a
 named ``casadi.Function`` beside it. :func:`rigid_body_model` is the torque-free-plus-applied-
-torque body as a :class:`rvd.model.ModelDescription` (``rigid_body``).
+torque body as a :class:`rvd.modeling.ModelDescription` (``rigid_body``).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from collections.abc import Callable
 import casadi as ca
 
 from rvd import frames
-from rvd.model import Block, Invariant, ModelDescription, vector_block
+from rvd.modeling import Block, Invariant, ModelDescription, vector_block
 
 _HENDERSON = "henderson_1992_nasa_cr185676"
 

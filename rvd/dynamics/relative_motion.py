@@ -15,7 +15,7 @@ it; the ``*_augmented_function`` forms add the target's inertial state (Henderso
 states 27-32) and the Greenwich angle, giving autonomous ``f(x, u, p)`` dynamics that the
 integrators and the transcriptions take as they are.
 
-Model descriptions (:class:`rvd.model.ModelDescription`: ``f(x, u, p)`` with named, unit-carrying
+Model descriptions (:class:`rvd.modeling.ModelDescription`: ``f(x, u, p)`` with named, unit-carrying
 blocks) of these forms: :func:`cw_model`, :func:`augmented_model` (13 states),
 :func:`reference_parameter_model` (6 states, the reference orbit as time-varying parameters
 supplied by :func:`reference_parameters`) and :func:`inertial_point_model`.
@@ -34,7 +34,7 @@ from rvd import frames
 from rvd.constants import OMEGA_EARTH
 from rvd.errors import InputError
 from rvd.gravity import GravityField
-from rvd.model import Block, ModelDescription, vector_block
+from rvd.modeling import Block, ModelDescription, vector_block
 
 if TYPE_CHECKING:  # pragma: no cover
     from rvd.orbit import Ephemeris
@@ -412,7 +412,7 @@ def inertial_point_function(field: GravityField, omega_earth: float = OMEGA_EART
 
 
 # --------------------------------------------------------------------------------------------
-# Model descriptions: f(x, u, p) with named, unit-carrying blocks (rvd.model)
+# Model descriptions: f(x, u, p) with named, unit-carrying blocks (rvd.modeling)
 # --------------------------------------------------------------------------------------------
 
 _HENDERSON = "henderson_1992_nasa_cr185676"

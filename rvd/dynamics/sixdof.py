@@ -52,7 +52,7 @@ from rvd.dynamics.atmosphere import ExponentialAtmosphere, default_table, expone
 from rvd.errors import InputError
 from rvd.gravity import GravityField, load_field
 from rvd.integrators import RKG, rk_step_expr
-from rvd.model import Block, ModelDescription, vector_block
+from rvd.modeling import Block, ModelDescription, vector_block
 
 _HENDERSON = "henderson_1992_nasa_cr185676"
 _SOURCE = (f"{_HENDERSON} Eqs. (4.1)-(4.7), (2.9) explicit, (3.6); Appendix A states 1-32. "

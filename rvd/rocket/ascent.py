@@ -66,7 +66,7 @@ import numpy as np
 
 from rvd.datafile import read_toml
 from rvd.errors import InputError, SolveError
-from rvd.model import Block, ModelDescription
+from rvd.modeling import Block, ModelDescription
 from rvd.rocket.files import Reader
 from rvd.rocket.scenario import read_rocket_table
 from rvd.rocket.vehicle import RocketVehicle

@@ -1,7 +1,7 @@
 r"""Equations of motion of a rigid variable-mass rocket (Cornelisse, Schoyer & Wakker ch. 4).
 
 Each equation set is a pure function of CasADi values; :func:`rigid_rocket_model` freezes them
-into a :class:`rvd.model.ModelDescription` ``f(x, u, p) -> xdot``.
+into a :class:`rvd.modeling.ModelDescription` ``f(x, u, p) -> xdot``.
 
 State (the book's 18 of rigid_rocket.md §8, with the mass as the 19th state the digest's
 implementation note proposes; quaternion variant: 14 states):
@@ -63,7 +63,7 @@ import numpy as np
 
 from rvd import frames, gravity
 from rvd.dynamics import atmosphere
-from rvd.model import Block, Invariant, ModelDescription, vector_block
+from rvd.modeling import Block, Invariant, ModelDescription, vector_block
 from rvd.rocket import frames as rframes
 
 __all__ = [
@@ -381,6 +381,6 @@ def rigid_rocket_model(gravity_kind: str = "spherical", attitude: str = "dcm"
 def parameter_vector(values: dict) -> np.ndarray:
     """The numeric ``p`` of :data:`PARAMETER_BLOCKS` from a dict by block name (every block
     given)."""
-    from rvd.model import pack_blocks
+    from rvd.modeling import pack_blocks
 
     return pack_blocks(PARAMETER_BLOCKS, values, "rocket parameter")

@@ -1,10 +1,11 @@
 r"""Fly a rocket scenario (:mod:`rvd.rocket.scenario`) on the 19-state rigid-rocket model.
 
 The closed loop (thrust curve, steering law, attitude loop) is one CasADi expression of the
-time-augmented state :math:`z = (x, t)`; a fixed-step RK4 step of it (:func:`rvd.integrators.
-step_function`) is taken from breakpoint to breakpoint (thrust-curve rows, burnout, the
-guidance's kick times, so that no step straddles a jump), and the events (apogee, impact) are
-located inside the step where they occur by the secant method on the step length.
+time-augmented state :math:`z = (x, t)`; a fixed-step RK4 step of it
+(:func:`rvd.integrators.step_function`) is taken from breakpoint to breakpoint (thrust-curve
+rows, burnout, the guidance's kick times, so that no step straddles a jump), and the events
+(apogee, impact) are located inside the step where they occur by the secant method on the step
+length.
 
 Steering (guided modes): a commanded nose direction :math:`\hat d` (pitch programme: pitch
 :math:`\theta_c(t)` above the horizon at the launch azimuth; gravity turn: vertical, a linear
@@ -14,9 +15,10 @@ attitude loop asks for :math:`\dot q = \omega_n^2(-d_{b,z}) - 2\zeta\omega_n q`,
 :math:`\sin\delta = I\dot\omega/(|x_e|F)`, limited to the vehicle's range. Roll is not controlled
 (the book's model has no roll moment from a gimbal).
 
-Round Earth: the horizontal frame is the local one of the position (:func:`rvd.rocket.frames.
-C_ned_from_eci`); flat Earth: the launch point's, fixed, with homogeneous gravity
-:math:`g_0 = 9.80665` m/s² (CGPM 1901 standard gravity) along its down axis.
+Round Earth: the horizontal frame is the local one of the position
+(:func:`rvd.rocket.frames.C_ned_from_eci`); flat Earth: the launch point's, fixed, with
+homogeneous gravity :math:`g_0 = 9.80665` m/s² (CGPM 1901 standard gravity) along its down
+axis.
 """
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ import numpy as np
 
 from rvd.datafile import read_toml
 from rvd.errors import InputError
-from rvd.model import Block
+from rvd.modeling import Block
 
 __all__ = ["AERO_COEFFICIENTS", "PARAMETER_BLOCKS", "Aircraft", "aircraft_names",
            "isa_density", "load_aircraft", "parse_aircraft", "resolve_aircraft_path"]

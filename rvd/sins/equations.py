@@ -12,16 +12,16 @@ State of the aircraft model ``aircraft_flat_earth`` (the paper's (12)-(13) with 
 3-2-1 Euler angles instead of :math:`C_i^w`, as the digest advises in §2.6, and the position
 kept):
 
-=====================  ====  ======  ====================================================
-block                  size  unit    meaning
-=====================  ====  ======  ====================================================
-``airspeed``           1     m/s     V
-``sideslip``           1     rad     beta
-``angle_of_attack``    1     rad     alpha
-``omega_body_ned_body`` 3    rad/s   p, q, r (body rates relative to NED, body axes)
-``euler_body_from_ned`` 3    rad     roll, pitch, yaw (3-2-1) of body relative to NED
-``r_cg_ned``           3     m       CG position in NED
-=====================  ====  ======  ====================================================
+=======================  ====  ======  ==================================================
+block                    size  unit    meaning
+=======================  ====  ======  ==================================================
+``airspeed``             1     m/s     V
+``sideslip``             1     rad     beta
+``angle_of_attack``      1     rad     alpha
+``omega_body_ned_body``  3     rad/s   p, q, r (body rates relative to NED, body axes)
+``euler_body_from_ned``  3     rad     roll, pitch, yaw (3-2-1) of body relative to NED
+``r_cg_ned``             3     m       CG position in NED
+=======================  ====  ======  ==================================================
 
 Controls (14): ``aileron``, ``elevator``, ``rudder`` [rad], ``throttle`` [1]. Parameters:
 :data:`rvd.sins.aircraft.PARAMETER_BLOCKS`.
@@ -38,7 +38,7 @@ from __future__ import annotations
 import casadi as ca
 
 from rvd.frames import dcm_from_euler321, rot2, rot3, skew
-from rvd.model import Block, ModelDescription, vector_block
+from rvd.modeling import Block, ModelDescription, vector_block
 from rvd.sins.aircraft import PARAMETER_BLOCKS, PARAMETER_NAMES
 
 __all__ = ["CONTROL_NAMES", "CONTROL_UNITS", "STATE_NAMES", "STATE_UNITS", "C_wind_from_body",
