@@ -94,7 +94,6 @@ import datetime
 import gc
 import importlib.metadata
 import importlib.util
-import json
 import math
 import os
 import platform
@@ -113,6 +112,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))  # gravity_bench.j2_batch, sixdof_b
 
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
+from _common import cc_version, versions, write_json  # noqa: E402
 
 import rvd  # noqa: E402
 from rvd import gravity, gravity_numpy, orbit  # noqa: E402
@@ -1151,49 +1151,6 @@ def section_sizes(quick: bool, tmp: Path, guidance: dict | None, sqp_jobs: bool,
 # --------------------------------------------------------------------------------------------
 
 
-def versions() -> dict:
-    out = {}
-    for name in ("rvd", "casadi", "numpy", "clarabel"):
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def cc_version() -> str:
-    cc = build.compiler()
-    if cc is None:
-        return "no C compiler"
-    with contextlib.suppress(OSError, subprocess.SubprocessError):
-        text = subprocess.run([cc, "--version"], capture_output=True, text=True,
-                              timeout=10).stdout
-        return text.splitlines()[0] if text else cc
-    return cc
-
-
-def _clean(obj):
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def write_json(path: Path, data: dict) -> None:
-    text = json.dumps(_clean(data), indent=1, allow_nan=False)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-
-
 def goal_table(report: dict) -> list[str]:
     lines = ["| goal | measured | verdict |", "|---|---|---|"]
     k = report.get("kernels", {})
@@ -1278,7 +1235,8 @@ def main(argv: list[str] | None = None) -> int:
     date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     head = {"date": date, "python": platform.python_version(), "machine": platform.machine(),
-            "cpus": cpus, "load_average_start": list(load), "versions": versions(),
+            "cpus": cpus, "load_average_start": list(load),
+            "versions": versions(("rvd", "casadi", "numpy", "clarabel")),
             "cc": cc_version(), "cache_dir": str(build.cache_dir()), "quick": args.quick}
     out(f"codegen_bench {date}: Python {head['python']}, {head['machine']}, {cpus} CPU(s) "
         f"(shared), load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"

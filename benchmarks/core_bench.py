@@ -82,7 +82,6 @@ import argparse
 import dataclasses
 import datetime
 import gc
-import importlib.metadata
 import json
 import math
 import os
@@ -102,6 +101,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
+from _common import versions, write_json  # noqa: E402
 
 from rvd.approach import build_model  # noqa: E402
 from rvd.approach.auto import resolve  # noqa: E402
@@ -863,16 +863,6 @@ def section_growth(rep: Repeats, Ns, out, log) -> dict:
 # --------------------------------------------------------------------------------------------
 
 
-def versions() -> dict:
-    out = {}
-    for name in ("rvd", "casadi", "numpy", "scipy", "cvxpy", "clarabel"):
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
 def git_state() -> str:
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
@@ -895,28 +885,6 @@ def warm_up(log) -> None:
     convex.solve_scipy_highs(twin)
     convex.solve_cvxpy(twin)
     log(f"(warm-up {time.perf_counter() - t0:.1f} s)")
-
-
-def _clean(obj):
-    """JSON-safe copy: NaN/inf -> None, numpy scalars -> Python."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def write_json(path: Path, data: dict) -> None:
-    """Written to a temporary file beside ``path`` and renamed: never half-written."""
-    text = json.dumps(_clean(data), indent=1, allow_nan=False)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text + "\n", encoding="utf-8")
-    os.replace(tmp, path)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -950,7 +918,7 @@ def main(argv: list[str] | None = None) -> int:
 
     t_start = time.perf_counter()
     load = os.getloadavg() if hasattr(os, "getloadavg") else (math.nan,) * 3
-    vers = versions()
+    vers = versions(("rvd", "casadi", "numpy", "scipy", "cvxpy", "clarabel"))
     date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     head = {"date": date, "python": platform.python_version(), "machine": platform.machine(),
             "cores": os.cpu_count(), "load_average_start": load[0], "versions": vers,

@@ -74,8 +74,6 @@ import bisect
 import dataclasses
 import datetime
 import gc
-import importlib.metadata
-import json
 import math
 import os
 import platform
@@ -92,6 +90,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from _common import cc_version, versions, write_json
 
 from rvd import gravity, orbit
 from rvd.codegen import build
@@ -947,28 +946,6 @@ def section_docking(quick: bool, out, log) -> dict:
 # --------------------------------------------------------------------------------------------
 
 
-def versions() -> dict:
-    out = {}
-    for name in ("rvd", "casadi", "numpy"):
-        try:
-            out[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def cc_version() -> str:
-    cc = build.compiler()
-    if cc is None:
-        return "no C compiler"
-    try:
-        text = subprocess.run([cc, "--version"], capture_output=True, text=True,
-                              timeout=10).stdout
-        return text.splitlines()[0] if text else cc
-    except (OSError, subprocess.SubprocessError):
-        return cc
-
-
 def git_state() -> str:
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
@@ -979,28 +956,6 @@ def git_state() -> str:
         return f"{head}{' + uncommitted changes' if dirty else ''}" if head else "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
-
-
-def _clean(obj):
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def write_json(path: Path, data: dict) -> None:
-    text = json.dumps(_clean(data), indent=1, allow_nan=False)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text + "\n", encoding="utf-8")
-    os.replace(tmp, path)
 
 
 def markdown_summary(report: dict) -> list[str]:
@@ -1081,7 +1036,7 @@ def main(argv: list[str] | None = None) -> int:
     t_start = time.perf_counter()
     load = os.getloadavg()
     date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
-    vers = versions()
+    vers = versions(("rvd", "casadi", "numpy"))
     cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     head = {"date": date, "python": platform.python_version(), "machine": platform.machine(),
             "cpus": cpus, "load_average_start": load[0], "versions": vers, "git": git_state(),

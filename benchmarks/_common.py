@@ -1,0 +1,64 @@
+"""What the benchmark scripts share: a JSON-safe copy of their figures and an atomic write."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+
+def clean(obj):
+    """JSON-safe copy: NaN/inf -> None, numpy arrays and scalars -> Python lists and numbers."""
+    if isinstance(obj, dict):
+        return {str(k): clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return clean(obj.tolist())
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def write_json(path: Path, data: dict) -> None:
+    """Written to a temporary file beside ``path`` and renamed: never half-written."""
+    text = json.dumps(clean(data), indent=1, allow_nan=False)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def versions(names=("rvd", "casadi", "numpy")) -> dict:
+    """The installed version of each distribution of ``names`` (None where absent)."""
+    import importlib.metadata
+
+    out = {}
+    for name in names:
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def cc_version() -> str:
+    """The first line of ``cc --version`` of the compiler rvd.codegen.build uses."""
+    import subprocess
+
+    from rvd.codegen import build
+
+    cc = build.compiler()
+    if cc is None:
+        return "no C compiler"
+    try:
+        text = subprocess.run([cc, "--version"], capture_output=True, text=True,
+                              timeout=10).stdout
+    except (OSError, subprocess.SubprocessError):
+        return cc
+    return text.splitlines()[0] if text else cc
