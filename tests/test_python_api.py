@@ -4,10 +4,11 @@ delta-v as the file, and the two Problem objects are equal field by field (but t
 
 import dataclasses
 import math
+import tomllib
 
 from rvd.approach import solve_problem
 from rvd.approach.problem import Horizon, Problem, TargetOrbit
-from rvd.config import load_problem
+from rvd.config import load_problem, parse_problem
 from rvd.constants import R_EARTH
 from rvd.gravity import models_dir
 
@@ -28,6 +29,23 @@ def python_problem() -> Problem:
         final_position_m=(-10.0, 0.0, 0.0), final_velocity_m_s=(0.0, 0.0, 0.0),
         max_accel_m_s2=0.005, thrust_limit="per-axis", objective_weights={"fuel-l1": 1.0},
         solver="auto", position_tolerance_m=2.0, velocity_tolerance_m_s=2e-3)
+
+
+def test_the_dataclass_defaults_are_the_files():
+    """A Problem given no solver and no tolerances reads as a file without [solver] and
+    [verification]: the same defaults."""
+    text = (ROOT / "ocp" / "vbar_approach.toml").read_text()
+    data = tomllib.loads(text)
+    data.pop("solver", None)
+    data.pop("verification", None)
+    from_file = parse_problem(data)
+    given = python_problem()
+    defaults = {f.name: f.default for f in dataclasses.fields(Problem)}
+    bare = dataclasses.replace(given, **{k: defaults[k] for k in (
+        "solver", "position_tolerance_m", "velocity_tolerance_m_s")})
+    for name in ("solver", "solver_options", "initial_guess", "verification_model",
+                 "position_tolerance_m", "velocity_tolerance_m_s"):
+        assert getattr(bare, name) == getattr(from_file, name), name
 
 
 def test_the_typed_objects_state_the_file_problem():

@@ -111,7 +111,7 @@ class Problem:
     objective_weights: dict[str, float]
     constraints: tuple[PathConstraint, ...] = ()
     waypoints: tuple[Waypoint, ...] = ()
-    solver: str = "ipopt"
+    solver: str = "auto"  # a file's default too ([solver] name)
     solver_options: dict[str, Any] = field(default_factory=dict)
     initial_guess: str = "straight-line"
     verification_model: str = "nonlinear"
