@@ -28,7 +28,9 @@ measurement, never a timed assertion; a FAIL is reported and does not change the
    (judged on (b), -O1 and -O2; (a) and (c) printed beside it).
 2. **Onboard guidance solver** of ``ocp/vbar_approach.toml`` (20 intervals):
    :func:`rvd.codegen.export.export_guidance` into a temporary folder, ``make`` of its double
-   library with ``CFLAGS="-O2 -fPIC"``, a shared object linked from those objects, called
+   library with ``CFLAGS="-O2 -fPIC -fno-semantic-interposition"`` (without the last flag GCC
+   may not inline across the solver's global functions in position-independent code: 51
+   against 31 us per call measured), a shared object linked from those objects, called
    through ctypes as ``tests/test_codegen_guidance.py`` does, once per sample period over
    whole closed loops on CW with the exact ZOH (warm-started: ``lam`` -> ``lam_ws``), the
    process pinned to one core (``os.sched_setaffinity``): median, p99 and worst per call;
@@ -553,10 +555,11 @@ def section_guidance(quick: bool, tmp: Path, out, log) -> dict:
     result = export.export_guidance(VBAR, folder, precision=precision, measure=True)
     export_s = time.perf_counter() - t0
     name = result.name
-    log("[2] make CFLAGS='-O2 -fPIC' (double library), shared object for ctypes")
+    log("[2] make CFLAGS='-O2 -fPIC -fno-semantic-interposition' (double library), shared "
+        "object for ctypes")
     t0 = time.perf_counter()
-    subprocess.run(["make", "CFLAGS=-O2 -fPIC", f"lib{name}.a"], cwd=folder, check=True,
-                   capture_output=True, timeout=600)
+    subprocess.run(["make", "CFLAGS=-O2 -fPIC -fno-semantic-interposition", f"lib{name}.a"],
+                   cwd=folder, check=True, capture_output=True, timeout=600)
     subprocess.run([build.compiler() or "cc", "-shared", "-o", str(folder / "libguidance.so"),
                     "-Wl,--whole-archive", str(folder / f"lib{name}.a"),
                     "-Wl,--no-whole-archive", "-lm"], check=True, capture_output=True)
@@ -634,7 +637,8 @@ def section_guidance(quick: bool, tmp: Path, out, log) -> dict:
         f"{spec.iterations} Newton iterations, {spec.steps} calls per closed loop) ==")
     steal = "" if res["steal_s"] is None else (
         f"; hypervisor steal {res['steal_s']:.2f} s (all CPUs) in those {res['timed_s']:.1f} s")
-    out(f"  export {export_s:.1f} s (generation + measuring at -O2), make -O2 -fPIC + link "
+    out(f"  export {export_s:.1f} s (generation + measuring at -O2), make -O2 -fPIC "
+        "-fno-semantic-interposition + link "
         f"{make_s:.1f} s; pinned to CPU {res['pinned_cpu']}; load average "
         f"{load_before[0]:.2f} before, {load_after[0]:.2f} after the timed loops{steal}")
     out(f"  {'peer':<58} {'calls':>6} {'median':>9} {'p99':>9} {'worst':>9}  us per call")
