@@ -89,3 +89,28 @@ def test_the_optimum_reintegrated_on_the_point_mass_and_flown_by_the_rigid_rocke
     assert abs(rr["horizontal_velocity_error_m_s"]) < 2.0
     assert abs(rr["vertical_velocity_error_m_s"]) < 2.0
     assert abs(rr["final_mass_kg"] - solved[30].states[-1, 4]) < 1e-6
+
+
+def test_another_target_is_solved_on_the_same_build_as_a_fresh_build_solves_it():
+    """The target state is an NLP parameter: the built solver re-solves a 90 km, 2.8 km/s
+    target (warm-started from the shipped one's optimum) to the optimum a fresh build finds,
+    and a problem of another structure is refused."""
+    import dataclasses
+
+    from rvd.errors import InputError
+
+    problem = ascent.load_ascent_problem(PROBLEM)
+    built = ascent.AscentSolver(problem)
+    first = built.solve()
+    other = dataclasses.replace(problem, altitude_m=90e3, v_horizontal_m_s=2800.0)
+    again = built.solve(other)
+    fresh = ascent.solve_ascent(other)
+    assert built.builds == 1
+    assert abs(again.final_time_s - fresh.final_time_s) <= 1e-6 * fresh.final_time_s
+    assert abs(again.objective - fresh.objective) <= 1e-6 * fresh.objective
+    assert np.max(np.abs(again.pitch_rad - fresh.pitch_rad)) <= 1e-6
+    assert again.final_time_s < first.final_time_s  # a lower, slower target: a shorter burn
+    assert again.states[-1, 1] == pytest.approx(90e3, abs=1e-3)
+    assert again.states[-1, 2] == pytest.approx(2800.0, abs=1e-6)
+    with pytest.raises(InputError, match="structure"):
+        built.solve(problem.with_intervals(40))

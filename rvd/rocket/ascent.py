@@ -224,52 +224,113 @@ def _guess(problem: AscentProblem, T: float):
     return x_guess, u_guess
 
 
+#: The keys of an :class:`AscentProblem` that :class:`AscentSolver` re-solves without a new
+#: build (NLP parameters): the target state.
+TARGET_PARAMETERS = {"altitude_m": "target.altitude_m",
+                     "v_horizontal_m_s": "target.horizontal_velocity_m_s",
+                     "v_vertical_m_s": "target.vertical_velocity_m_s"}
+
+
+def _structure(problem: AscentProblem) -> tuple:
+    """What an ascent's NLP is built from: every field but the target state (parameters) and
+    the path; the vehicle by its data."""
+    fields = dataclasses.asdict(problem)
+    for key in ("path", "description", "vehicle", *TARGET_PARAMETERS):
+        fields.pop(key)
+    veh = problem.vehicle
+    return (tuple(sorted(fields.items())), veh.total_mass_kg, veh.propellant_mass_kg,
+            problem.thrust_n, problem.mass_flow, veh.burn_time_s)
+
+
+class AscentSolver:
+    """The ascent NLP built once (Radau collocation, free final time, IPOPT through
+    :class:`rvd.transcription.NLPBuilder`), the target state (altitude, horizontal and vertical
+    velocity) as NLP parameters: :meth:`solve` takes any problem of the same structure
+    (vehicle, objective, mesh, solver settings) and re-solves it without a new build,
+    warm-started from the previous solution."""
+
+    def __init__(self, problem: AscentProblem):
+        from rvd.transcription import FreeTime, NLPBuilder, Radau, transcribe
+        from rvd.transcription.solvers import Ipopt
+
+        self.problem = problem
+        self.model = ascent_flat_model()
+        veh = problem.vehicle
+        m0 = veh.total_mass_kg
+        p = np.array([problem.thrust_n, problem.mass_flow, G0])
+        tb = veh.burn_time_s
+        T = FreeTime(lb=1e-3 * tb, ub=tb, init=problem.final_time_guess_s,
+                     scale=problem.final_time_guess_s)
+        x_guess, u_guess = _guess(problem, problem.final_time_guess_s)
+        b = NLPBuilder()
+        nan = math.nan
+        target = {key: b.parameter(name, value=getattr(problem, key))
+                  for key, name in TARGET_PARAMETERS.items()}
+        traj = transcribe(
+            b, self.model.f, method=Radau(degree=problem.degree), N=problem.intervals, T=T,
+            x_scale=[1e5, max(problem.altitude_m, 1.0), 1e3, 1e3, m0], u_scale=[1.0], p=p,
+            control="linear", x_guess=x_guess, u_guess=u_guess,
+            x_lb=[-1e7, -1e3, -2e4, -2e4, m0 - veh.propellant_mass_kg],
+            x_ub=[1e8, 1e7, 2e4, 2e4, m0],
+            u_lb=[-math.pi / 2], u_ub=[math.pi / 2],
+            x_initial=[0.0, 0.0, 0.0, 0.0, m0],
+            x_final=[nan] * 5)
+        N = problem.intervals
+        for index, key, scale in ((1, "altitude_m", max(problem.altitude_m, 1.0)),
+                                  (2, "v_horizontal_m_s", 1e3), (3, "v_vertical_m_s", 1e3)):
+            b.constraint(traj.X[-1][index] - target[key], group=f"target.{key}", stage=N,
+                         scale=scale)
+        if problem.objective == "max-final-mass":
+            b.minimize(-traj.X[-1][4], scale=m0)  # Mayer: the mass left at T
+        else:
+            b.minimize(traj.T, scale=problem.final_time_guess_s)
+        self.builder, self.trajectory = b, traj
+        spec = dataclasses.replace(Ipopt(), tol=problem.tol, max_iter=problem.max_iter)
+        self.solver = b.solver(spec)
+        self.builds = 1
+        self._structure = _structure(problem)
+        self._last = None
+
+    @property
+    def build_time_s(self) -> float:
+        return self.solver.build_time_s
+
+    def solve(self, problem: AscentProblem | None = None) -> AscentResult:
+        """Solve ``problem`` (default: the one built from) on the built NLP; warm-started from
+        the previous solution of this solver. Raises :class:`InputError` for a problem of
+        another structure, :class:`SolveError` when IPOPT does not converge."""
+        from rvd.transcription.solvers import iterations
+
+        problem = self.problem if problem is None else problem
+        if _structure(problem) != self._structure:
+            raise InputError(f"{problem.path}: not the structure this ascent solver was built "
+                             f"for (only the target state may differ: "
+                             f"{', '.join(TARGET_PARAMETERS.values())})")
+        b, traj = self.builder, self.trajectory
+        for key, name in TARGET_PARAMETERS.items():
+            b.set_parameter(name, getattr(problem, key))
+        sol = self.solver.solve() if self._last is None else self.solver.solve(x0=self._last)
+        if not sol.success:
+            raise SolveError(f"{problem.path}: IPOPT did not converge ({sol.return_status}); "
+                             f"worst rows: "
+                             f"{b.format_worst(sol.w).splitlines()[0] if b.n_g else ''}")
+        self._last = sol.w
+        t_nodes = np.array(b.value(list(traj.t), sol.w), float).ravel()
+        X = np.array([b.value(xk, sol.w) for xk in traj.X])
+        U = np.array([b.value(uk, sol.w) for uk in traj.U]).reshape(-1)
+        result = AscentResult(problem, "optimal", iterations(sol.stats), float(t_nodes[-1]),
+                              t_nodes, X, U, float(X[-1, 4]), {}, {}, self.build_time_s)
+        result.linear_tangent = linear_tangent_fit(t_nodes, U)
+        result.verification = verify(result, self.model)
+        return result
+
+
 def solve_ascent(problem: AscentProblem) -> AscentResult:
-    """Transcribe (Radau, free final time), solve (IPOPT), verify (module text).
+    """Transcribe (Radau, free final time), solve (IPOPT), verify (module text): one
+    :class:`AscentSolver` built and solved once.
 
     Raises :class:`SolveError` when IPOPT does not converge."""
-    from rvd.transcription import FreeTime, NLPBuilder, Radau, transcribe
-    from rvd.transcription.solvers import Ipopt, iterations
-
-    model = ascent_flat_model()
-    veh = problem.vehicle
-    m0 = veh.total_mass_kg
-    p = np.array([problem.thrust_n, problem.mass_flow, G0])
-    tb = veh.burn_time_s
-    T = FreeTime(lb=1e-3 * tb, ub=tb, init=problem.final_time_guess_s,
-                 scale=problem.final_time_guess_s)
-    x_guess, u_guess = _guess(problem, problem.final_time_guess_s)
-    b = NLPBuilder()
-    nan = math.nan
-    traj = transcribe(
-        b, model.f, method=Radau(degree=problem.degree), N=problem.intervals, T=T,
-        x_scale=[1e5, max(problem.altitude_m, 1.0), 1e3, 1e3, m0], u_scale=[1.0], p=p,
-        control="linear", x_guess=x_guess, u_guess=u_guess,
-        x_lb=[-1e7, -1e3, -2e4, -2e4, m0 - veh.propellant_mass_kg],
-        x_ub=[1e8, 1e7, 2e4, 2e4, m0],
-        u_lb=[-math.pi / 2], u_ub=[math.pi / 2],
-        x_initial=[0.0, 0.0, 0.0, 0.0, m0],
-        x_final=[nan, problem.altitude_m, problem.v_horizontal_m_s, problem.v_vertical_m_s,
-                 nan])
-    if problem.objective == "max-final-mass":
-        b.minimize(-traj.X[-1][4], scale=m0)  # Mayer: the mass left at T
-    else:
-        b.minimize(traj.T, scale=problem.final_time_guess_s)
-    spec = dataclasses.replace(Ipopt(), tol=problem.tol, max_iter=problem.max_iter)
-    solver = b.solver(spec)
-    sol = solver.solve()
-    if not sol.success:
-        raise SolveError(f"{problem.path}: IPOPT did not converge ({sol.return_status}); worst "
-                         f"rows: {b.format_worst(sol.w).splitlines()[0] if b.n_g else ''}")
-    t_nodes = np.array(b.value(list(traj.t), sol.w), float).ravel()
-    X = np.array([b.value(xk, sol.w) for xk in traj.X])
-    U = np.array([b.value(uk, sol.w) for uk in traj.U]).reshape(-1)
-    T_opt = float(t_nodes[-1])
-    result = AscentResult(problem, "optimal", iterations(sol.stats), T_opt, t_nodes, X, U,
-                          float(X[-1, 4]), {}, {}, solver.build_time_s)
-    result.linear_tangent = linear_tangent_fit(t_nodes, U)
-    result.verification = verify(result, model)
-    return result
+    return AscentSolver(problem).solve()
 
 
 def linear_tangent_fit(t, pitch) -> dict:
