@@ -62,3 +62,19 @@ def cc_version() -> str:
     except (OSError, subprocess.SubprocessError):
         return cc
     return text.splitlines()[0] if text else cc
+
+
+def git_state() -> str:
+    """The checkout's short HEAD, and whether tracked files differ from it."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root,
+                              capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "--no-optional-locks", "status", "--porcelain",
+                                "--untracked-files=no"], cwd=root, capture_output=True,
+                               text=True, timeout=30).stdout.strip()
+        return f"{head}{' + uncommitted changes' if dirty else ''}" if head else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"

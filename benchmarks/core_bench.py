@@ -101,7 +101,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
-from _common import versions, write_json  # noqa: E402
+from _common import git_state, versions, write_json  # noqa: E402
 
 from rvd.approach import build_model  # noqa: E402
 from rvd.approach.auto import resolve  # noqa: E402
@@ -861,18 +861,6 @@ def section_growth(rep: Repeats, Ns, out, log) -> dict:
 # --------------------------------------------------------------------------------------------
 # Running
 # --------------------------------------------------------------------------------------------
-
-
-def git_state() -> str:
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
-                              capture_output=True, text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "--no-optional-locks", "status", "--porcelain",
-                                "--untracked-files=no"], cwd=ROOT, capture_output=True,
-                               text=True, timeout=30).stdout.strip()
-        return f"{head}{' + uncommitted changes' if dirty else ''}" if head else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 def warm_up(log) -> None:

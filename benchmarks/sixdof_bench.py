@@ -79,7 +79,6 @@ import os
 import platform
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -90,7 +89,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
-from _common import cc_version, versions, write_json
+from _common import cc_version, git_state, versions, write_json
 
 from rvd import gravity, orbit
 from rvd.codegen import build
@@ -944,18 +943,6 @@ def section_docking(quick: bool, out, log) -> dict:
 # --------------------------------------------------------------------------------------------
 # Running
 # --------------------------------------------------------------------------------------------
-
-
-def git_state() -> str:
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
-                              capture_output=True, text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "--no-optional-locks", "status", "--porcelain",
-                                "--untracked-files=no"], cwd=ROOT, capture_output=True,
-                               text=True, timeout=30).stdout.strip()
-        return f"{head}{' + uncommitted changes' if dirty else ''}" if head else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 def markdown_summary(report: dict) -> list[str]:
