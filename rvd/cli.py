@@ -59,8 +59,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one ``rvd`` command; return its exit code (see the module docstring)."""
-    with outputs.interrupt_guard():
-        return _run(argv)
+    try:
+        with outputs.interrupt_guard():
+            return _run(argv)
+    except KeyboardInterrupt:  # a signal while the guard installs or restores its handlers,
+        return _interrupted()  # outside the boundary of _run: still exit 130, no traceback
 
 
 def _run(argv: list[str] | None) -> int:

@@ -609,3 +609,27 @@ def test_watchdog_ends_a_command_that_swallows_the_interrupt(tmp_path, sig):
     assert code == 130 and elapsed < BOUND_S, (code, elapsed, err)
     assert err == "rvd stubborn: interrupted\n"
     assert listing(tmp_path) == ["keep.json", "stubborn.py"] and keep.read_text() == "precious\n"
+
+
+def test_a_signal_while_the_guard_installs_its_handlers_is_exit_130(monkeypatch, capsys):
+    """The race CI met once: SIGTERM arrived while interrupt_guard started its watchdog
+    thread (the handlers already installed, the boundary of the command not yet entered) and
+    the KeyboardInterrupt escaped main() as a traceback. The handler's raise is reproduced at
+    that point: main() answers 130 and one line."""
+    from rvd import cli, outputs
+
+    real_start = threading.Thread.start
+
+    def start(self):
+        if self.name == "rvd-interrupt":
+            outputs._on_signal(signal.SIGTERM, None)  # what the handler does: raise
+        return real_start(self)
+
+    monkeypatch.setattr(threading.Thread, "start", start)
+    try:
+        code = cli.main(["functions"])
+    except KeyboardInterrupt:
+        pytest.fail("the KeyboardInterrupt escaped rvd.cli.main")
+    assert code == 130
+    err = capsys.readouterr().err
+    assert err == "rvd: interrupted\n", err
