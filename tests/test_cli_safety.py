@@ -626,7 +626,8 @@ def test_a_signal_while_the_guard_installs_its_handlers_is_exit_130(monkeypatch,
         return real_start(self)
 
     monkeypatch.setattr(threading.Thread, "start", start)
-    try:
+    monkeypatch.setattr(outputs, "interrupted", None)  # restored at teardown: later tests
+    try:                                                # must not see this interrupt
         code = cli.main(["functions"])
     except KeyboardInterrupt:
         pytest.fail("the KeyboardInterrupt escaped rvd.cli.main")
