@@ -501,6 +501,22 @@ class OutputSet:
             raise InputError(f"{option} {out.path!r}: cannot write: {exc.strerror}") from None
         out.written = True
 
+    def write_record(self, json_text: Callable[[], str],
+                     plot: Callable[[str, str | None], None], *, json_option: str = "--json",
+                     figure_option: str = "--plot") -> None:
+        """Write what was asked for of a command's record: ``json_text()`` as ``json_option``
+        and ``plot(tmp, fmt)`` as ``figure_option`` (each only when given)."""
+        if json_option in self:
+            self.write_text(json_option, json_text())
+        if figure_option in self:
+            self.write(figure_option, lambda tmp: plot(tmp, self.format(figure_option)))
+
+    def print_summary(self, text: str) -> None:
+        """Print a command's summary: on stderr when an output goes to stdout (stdout then
+        carries that output alone), else on stdout."""
+        print(printable(text, newlines=True),
+              file=sys.stderr if self.uses_stdout else sys.stdout)
+
     def commit(self) -> None:
         """Rename every temporary into place (all or, on a failure, none: a file already
         replaced is put back), then print the stdout output."""

@@ -36,7 +36,6 @@ def _simulate_arguments(p: argparse.ArgumentParser) -> None:
 @command("simulate", "Fly a closed-loop docking scenario (models/scenarios/*.toml) to contact; "
          "exit 2 on bad input, 3 if it misses or times out.", _simulate_arguments)
 def run_simulate(args: argparse.Namespace) -> int:
-    import sys
 
     from rvd import outputs
     from rvd.docking import report
@@ -59,14 +58,11 @@ def run_simulate(args: argparse.Namespace) -> int:
         outputs.check_interrupt()
         result = simulate(scenario, engine=args.engine, force=args.force)
         outputs.check_interrupt()
-        if "--json" in out:
-            out.write_text("--json", report.json_text(result))
-        if "--plot" in out:
-            out.write("--plot", lambda tmp: report.plot(result, tmp, fmt=out.format("--plot")))
+        out.write_record(lambda: report.json_text(result),
+                         lambda tmp, fmt: report.plot(result, tmp, fmt=fmt))
         out.commit()
-    stream = sys.stderr if out.uses_stdout else sys.stdout
     if not args.quiet or result.status != "docked":
-        print(outputs.printable(report.summary(result), newlines=True), file=stream)
+        out.print_summary(report.summary(result))
     if result.status != "docked":
         raise SolveError(f"{result.status}: {result.reason}")
     return 0

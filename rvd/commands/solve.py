@@ -78,16 +78,12 @@ def run_solve(args: argparse.Namespace) -> int:
         outputs.check_interrupt()  # a solver may return (not raise) after SIGINT
         if result.status != "optimal":
             raise SolveError(f"{result.status}: {result.message}")
-        if "--json" in out:
-            out.write_text("--json", report.result_json_text(result))
-        if "--plot" in out:
-            verified = report.verified_of(result)
-            out.write("--plot", lambda tmp: report.plot_result(
-                result, tmp, fmt=out.format("--plot"), verified=verified))
+        out.write_record(lambda: report.result_json_text(result),
+                         lambda tmp, fmt: report.plot_result(
+                             result, tmp, fmt=fmt, verified=report.verified_of(result)))
         out.commit()
     if not args.quiet:
-        stream = sys.stderr if out.uses_stdout else sys.stdout  # stdout: the JSON alone
-        print(outputs.printable(summary_table(result), newlines=True), file=stream)
+        out.print_summary(summary_table(result))
     for line in warning_lines(result):  # --quiet too
         print(outputs.printable(line), file=sys.stderr)
     return 0

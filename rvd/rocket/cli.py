@@ -4,7 +4,6 @@ top-level ``[rocket]`` table, :func:`rvd.rocket.scenario.is_rocket_document`).""
 from __future__ import annotations
 
 import argparse
-import sys
 
 from rvd.errors import InputError
 
@@ -39,14 +38,11 @@ def simulate_command(args: argparse.Namespace) -> int:
         outputs.check_interrupt()
         run = simulate_rocket(scenario, interrupt=outputs.check_interrupt)
         outputs.check_interrupt()
-        if "--json" in out:
-            out.write_text("--json", report.json_text(run))
-        if "--plot" in out:
-            out.write("--plot", lambda tmp: report.plot(run, tmp, fmt=out.format("--plot")))
+        out.write_record(lambda: report.json_text(run),
+                         lambda tmp, fmt: report.plot(run, tmp, fmt=fmt))
         out.commit()
     if not args.quiet:
-        stream = sys.stderr if out.uses_stdout else sys.stdout
-        print(outputs.printable(report.summary(run), newlines=True), file=stream)
+        out.print_summary(report.summary(run))
     return 0
 
 
@@ -73,12 +69,9 @@ def solve_command(args: argparse.Namespace) -> int:
         outputs.check_interrupt()
         result = ascent.solve_ascent(problem)
         outputs.check_interrupt()
-        if "--json" in out:
-            out.write_text("--json", ascent.json_text(result))
-        if "--plot" in out:
-            out.write("--plot", lambda tmp: ascent.plot(result, tmp, fmt=out.format("--plot")))
+        out.write_record(lambda: ascent.json_text(result),
+                         lambda tmp, fmt: ascent.plot(result, tmp, fmt=fmt))
         out.commit()
     if not args.quiet:
-        stream = sys.stderr if out.uses_stdout else sys.stdout
-        print(outputs.printable(ascent.summary(result), newlines=True), file=stream)
+        out.print_summary(ascent.summary(result))
     return 0
