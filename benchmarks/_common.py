@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -78,3 +79,23 @@ def git_state() -> str:
         return f"{head}{' + uncommitted changes' if dirty else ''}" if head else "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
+
+
+def buffered(F, args) -> Callable[[], object]:
+    """A call of ``F`` on ``args`` through ``Function.buffer()``: inputs and outputs bound
+    once to numpy memory, no conversion, no allocation per call (the arrays stay referenced
+    by the returned closure)."""
+    buf, trigger = F.buffer()
+    ins = [np.ascontiguousarray(np.asarray(a, float).ravel(order="F")) for a in args]
+    outs = [np.zeros(F.nnz_out(i)) for i in range(F.n_out())]
+    for i, a in enumerate(ins):
+        buf.set_arg(i, memoryview(a))
+    for i, a in enumerate(outs):
+        buf.set_res(i, memoryview(a))
+
+    def run():
+        assert buf is not None and ins and outs
+        trigger()
+
+    run.outs = outs
+    return run

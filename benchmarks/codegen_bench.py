@@ -114,7 +114,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))  # gravity_bench.j2_batch, sixdof_b
 
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
-from _common import cc_version, versions, write_json  # noqa: E402
+from _common import buffered, cc_version, versions, write_json  # noqa: E402
 
 import rvd  # noqa: E402
 from rvd import gravity, gravity_numpy, orbit  # noqa: E402
@@ -197,26 +197,6 @@ def compile_all(jobs: dict[str, tuple[ca.Function, tuple[str, ...]]], log):
             out[label] = res
             log(f"  compiled {label} in {res[1]:.1f} s")
     return out
-
-
-def buffered(F: ca.Function, args) -> Callable[[], object]:
-    """A call of ``F`` on ``args`` through ``Function.buffer()``: inputs and outputs bound
-    once to numpy memory, no conversion, no allocation per call (the arrays stay referenced
-    by the returned closure)."""
-    buf, trigger = F.buffer()
-    ins = [np.ascontiguousarray(np.asarray(a, float).ravel(order="F")) for a in args]
-    outs = [np.zeros(F.nnz_out(i)) for i in range(F.n_out())]
-    for i, a in enumerate(ins):
-        buf.set_arg(i, memoryview(a))
-    for i, a in enumerate(outs):
-        buf.set_res(i, memoryview(a))
-
-    def run():
-        assert buf is not None and ins and outs
-        trigger()
-
-    run.outs = outs
-    return run
 
 
 def rdiff(a, b) -> float:

@@ -89,7 +89,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
-from _common import cc_version, git_state, versions, write_json
+from _common import buffered, cc_version, git_state, versions, write_json
 
 from rvd import gravity, orbit
 from rvd.codegen import build
@@ -821,18 +821,7 @@ def kernel_us(pf: ca.Function, args, n: int, repeats: int) -> float:
     """Microseconds per evaluation of the period Function alone (Function.buffer: no
     conversion, no allocation), min over repeats of n calls."""
     x0, p, p_loop, K = args[:4]
-    buf, trigger = pf.buffer()
-    ins = [np.array(x0, float), np.zeros(K), np.array(p, float), np.array(p_loop, float)]
-    outs = [np.zeros(pf.nnz_out(i)) for i in range(pf.n_out())]
-    for i, a in enumerate(ins):
-        buf.set_arg(i, memoryview(a))
-    for i, a in enumerate(outs):
-        buf.set_res(i, memoryview(a))
-
-    def run():
-        assert buf is not None and ins and outs
-        trigger()
-
+    run = buffered(pf, [x0, np.zeros(K), p, p_loop])
     return min(one_repeat(run, n) for _ in range(repeats)) / n * 1e6
 
 
